@@ -1,15 +1,58 @@
-"""Command line: a thin layer over the package (``arecibo`` or ``python -m arecibo_casadi``)."""
+"""Command line: a thin layer over the package (``arecibo`` or ``python -m arecibo_casadi``).
+
+Three mechanisms keep it honest, one per kind of problem:
+
+* every flag reaches the computation or is refused: flags that only mean something in some contexts default to
+  ``None`` (not given), and :data:`REFUSALS` lists, per subcommand, the contexts in which a given flag would do
+  nothing; a refused flag is one line naming it and why, exit 2;
+* one error boundary (:func:`main`): input, output-folder and scheduler problems are found before any graph is
+  built (exit 2); solver failures, interrupts and a closed pipe each have their exit code (:data:`EXIT_CODES`),
+  never a traceback;
+* results say what produced them: every JSON output is strict JSON with a ``provenance`` block and ``warnings``.
+"""
 
 from __future__ import annotations
 
 import argparse
-import json
 import math
+import os
+import shutil
+import signal
 import sys
+import threading
+from pathlib import Path
 
 from .config import AreciboConfig
 from .errors import AreciboError, ConfigError, ConvergenceError, IntegrationError
 from .presets import PRESETS, get_preset
+
+#: the exit codes of every subcommand (README and `arecibo --help` print this table)
+EXIT_CODES = {
+    0: "success",
+    1: "internal error: a bug (the traceback is printed; please report it)",
+    2: "bad input, refused before anything ran: a flag, a configuration value, a case table, an output folder, "
+    "a scheduler, a run above the size limits without --force",
+    3: "no static equilibrium found (residual and iterations are printed)",
+    4: "another solver failure (IPOPT did not find an optimum)",
+    5: "a time integration failed (the time reached and the solver's message are printed)",
+    6: "results computed but their folder could not be written: they were saved elsewhere (the folder is printed)",
+    7: "a study finished but some of its cases failed (they are in its report; --keep-going exits 0)",
+    130: "interrupted (Ctrl-C); a sweep keeps its finished cases",
+    141: "the output pipe was closed (e.g. `| head`); nothing more is printed",
+}
+EXIT_OUTPUT_FALLBACK = 6
+EXIT_INTERRUPTED = 130
+EXIT_BROKEN_PIPE = 141
+
+
+def _epilog() -> str:
+    lines = ["exit codes:"] + [f"  {code:>3}  {text}" for code, text in EXIT_CODES.items()]
+    lines += [
+        "",
+        "towers: T1 on +X (0 deg), T2 at 120 deg, T3 at 240 deg (the real T12, T8, T4);",
+        "wind direction: the direction the wind blows toward, degrees from +X.",
+    ]
+    return "\n".join(lines)
 
 
 def _keff(text: str) -> float:
@@ -21,26 +64,29 @@ def _keff(text: str) -> float:
         raise argparse.ArgumentTypeError(f"--keff takes N/m or 'rigid', not {text!r}") from None
 
 
-def add_config_arguments(parser: argparse.ArgumentParser) -> None:
+def add_config_arguments(parser: argparse.ArgumentParser, *, wind: bool = True) -> None:
     """The configuration knobs shared by every subcommand (chapter 7's six parameters among them)."""
     g = parser.add_argument_group("configuration")
-    g.add_argument("--preset", default="original", choices=sorted(PRESETS), help="base configuration")
-    g.add_argument("--elements", type=int, help="elements per cable (default 5)")
+    g.add_argument("--preset", default="original", choices=sorted(PRESETS), help="base configuration (original)")
+    g.add_argument("--elements", type=int, help="elements per cable (preset: 5)")
     g.add_argument("--platform-mass", type=float, metavar="KG", help="platform mass; inertia scales with it")
-    g.add_argument("--attach-radius", type=float, metavar="M", help="cable-platform attachment radius")
-    g.add_argument("--tower-radius", type=float, metavar="M", help="tower radius from the dish centre")
-    g.add_argument("--mainstay-cables", type=int, metavar="N", help="real mainstay cables per tower")
-    g.add_argument("--backstay-cables", type=int, metavar="N", help="backstay cables per tower (sets k_eff)")
+    g.add_argument("--attach-radius", type=float, metavar="M", help="cable-platform attachment radius (38.01)")
+    g.add_argument("--tower-radius", type=float, metavar="M", help="tower radius from the dish centre (213.36)")
+    g.add_argument("--mainstay-cables", type=int, metavar="N", help="real mainstay cables per tower (4)")
+    g.add_argument("--backstay-cables", type=int, metavar="N", help="backstay cables per tower (sets k_eff; 5)")
     g.add_argument(
         "--cable-material",
         choices=["steel", "plasma_rope"],
         help="mainstay material: steel (table 3.1) or plasma rope as the thesis ran it (table 7.6)",
     )
     g.add_argument("--keff", type=_keff, metavar="N_PER_M|rigid", help="override the tower stiffness")
-    g.add_argument("--tower-top-model", choices=["closed_form", "exact"], help="tower-top balance")
+    g.add_argument("--tower-top-model", choices=["closed_form", "exact"], help="tower-top balance (closed_form)")
     g.add_argument("--cable-drag-law", choices=["ablow_schechter", "cross_flow"], help="cable drag law")
-    g.add_argument("--wind-speed", type=float, default=0.0, metavar="M_S", help="steady wind speed")
-    g.add_argument("--wind-direction", type=float, default=0.0, metavar="DEG", help="0 deg blows toward +X")
+    if wind:
+        g.add_argument("--wind-speed", type=float, default=0.0, metavar="M_S", help="steady wind speed (default 0)")
+        g.add_argument(
+            "--wind-direction", type=float, metavar="DEG", help="direction the wind blows toward, from +X (0)"
+        )
 
 
 def config_from_args(args: argparse.Namespace) -> AreciboConfig:
@@ -73,15 +119,152 @@ def config_from_args(args: argparse.Namespace) -> AreciboConfig:
 def _wind(args):
     from .model.wind import SteadyWind
 
-    return SteadyWind(speed_m_s=args.wind_speed, direction_deg=args.wind_direction)
+    direction = args.wind_direction if args.wind_direction is not None else 0.0
+    return SteadyWind(speed_m_s=args.wind_speed, direction_deg=direction)
+
+
+# --------------------------------------------------------------------------- refusals
+
+
+def _given(args, dest) -> bool:
+    value = getattr(args, dest, None)
+    return value is not None and value is not False
+
+
+def _no_wind(args) -> str | None:
+    return "there is no wind (give --wind-speed > 0)" if not args.wind_speed else None
+
+
+def _fixed_step(args) -> bool:
+    from .simulate.integrators import get_backend
+
+    return not get_backend(args.integrator).adaptive
+
+
+def _refuse_turbulence_only(args):
+    return None if _given(args, "turbulence_intensity") else "it shapes the gusts: give --turbulence-intensity"
+
+
+def _refuse_turbulence(args):
+    if not args.wind_speed:
+        return "the intensity is sigma_u / mean speed: give --wind-speed > 0"
+    if args.turbulence_intensity <= 0:
+        return "it must be > 0 (leave it out for steady wind)"
+    return None
+
+
+def _refuse_ramp(args):
+    if args.no_ramp:
+        return "--no-ramp removes the ramp"
+    return _no_wind(args)
+
+
+def _refuse_ramp_start(args):
+    why = _refuse_ramp(args)
+    if why:
+        return why
+    if args.ramp_start is not None and args.ramp_start >= args.duration:
+        return f"the wind would start after the run ends (--duration {args.duration:g} s)"
+    return None
+
+
+def _refuse_max_order(args):
+    if args.integrator not in ("cvodes-bdf", "cvodes-adams", "idas"):
+        return f"only CVODES and IDAS have a maximum order, not {args.integrator}"
+    return None
+
+
+def _refuse_tolerance(args):
+    return f"{args.integrator} has fixed steps: give --step" if _fixed_step(args) else None
+
+
+def _refuse_step(args):
+    return None if _fixed_step(args) else f"{args.integrator} is adaptive: give --rtol/--atol"
+
+
+def _refuse_jit(args):
+    if args.integrator not in ("rk4", "radau5"):
+        return f"only rk4 and radau5 are compiled, not {args.integrator}"
+    if shutil.which("gcc") is None:
+        return "no C compiler (gcc) on this machine's PATH"
+    return None
+
+
+#: subcommand -> {flag dest: function(args) -> reason the flag would do nothing here, or None}
+REFUSALS = {
+    "equilibrium": {"wind_direction": _no_wind},
+    "settle": {"wind_direction": _no_wind},
+    "modal": {"wind_direction": _no_wind},
+    "simulate": {
+        "wind_direction": _no_wind,
+        "turbulence_intensity": _refuse_turbulence,
+        "length_scale": _refuse_turbulence_only,
+        "spectrum": _refuse_turbulence_only,
+        "seed": _refuse_turbulence_only,
+        "harmonics": _refuse_turbulence_only,
+        "max_frequency": _refuse_turbulence_only,
+        "ramp_start": _refuse_ramp_start,
+        "ramp_end": _refuse_ramp,
+        "no_ramp": _no_wind,
+        "max_order": _refuse_max_order,
+        "rtol": _refuse_tolerance,
+        "atol": _refuse_tolerance,
+        "step": _refuse_step,
+        "jit": _refuse_jit,
+        "format": lambda a: None if a.out else "it is the format of the files that --out writes: give --out",
+    },
+    "optimise": {
+        "wind_direction": lambda a: "the optimisation runs over --directions",
+        "attach_radius": lambda a: (
+            "the attachment radius is what is optimised: bound it with --min-radius/--max-radius"
+        ),
+    },
+}
+
+
+def _flag(parser: argparse.ArgumentParser, dest: str) -> str:
+    for action in parser._actions:
+        if action.dest == dest and action.option_strings:
+            return max(action.option_strings, key=len)
+    return "--" + dest.replace("_", "-")
+
+
+def check_flags(args, parser: argparse.ArgumentParser) -> None:
+    """Refuse (ConfigError, exit 2) every given flag that would do nothing in this context (:data:`REFUSALS`)."""
+    for dest, rule in REFUSALS.get(args.command, {}).items():
+        if _given(args, dest):
+            why = rule(args)
+            if why:
+                flag, value = _flag(parser, dest), getattr(args, dest)
+                shown = flag if value is True else f"{flag} {value}"
+                raise ConfigError(flag, value, why, message=f"{shown} is refused: {why}")
+
+
+# --------------------------------------------------------------------------- output
+
+
+def emit(text: str = "") -> None:
+    print(text)
+
+
+def emit_json(obj) -> None:
+    from .provenance import dumps
+
+    print(dumps(obj))
+
+
+def print_warnings(warnings: list[str]) -> None:
+    for w in warnings:
+        print(f"warning: {w}")
 
 
 def _print_equilibrium_table(s: dict) -> None:
     def vec(v, fmt):
         return "[" + ", ".join(format(x, fmt) for x in v) + "]"
 
+    p = s["provenance"]
     rows = [
-        ("configuration", f"{s['preset']}, {s['n_elements']} elements per cable"),
+        ("configuration", f"{s['preset']}, {s['n_elements']} elements per cable (config {p['config_hash']})"),
         ("wind", f"{s['wind_speed_m_s']:g} m/s toward {s['wind_direction_deg']:g} deg"),
         ("centre of mass [m]", vec(s["cm_position_m"], ".6f")),
         ("depth below tower tops [m]", f"{s['depth_below_tower_tops_m']:.4f}"),
@@ -92,41 +275,67 @@ def _print_equilibrium_table(s: dict) -> None:
         ("tower-top deflection T1..T3 [m]", vec(s["tower_top_deflection_m"], ".5f")),
         ("first-element tension T1..T3 [N]", vec(s["first_element_tension_N"], ".4e")),
         ("tension per real cable T1..T3 [N]", vec(s["tension_per_cable_N"], ".4e")),
-        ("k_eff [N/m]", f"{s['k_eff_N_per_m']:.4e}"),
+        ("k_eff [N/m]", "rigid" if s["k_eff_N_per_m"] >= 1e19 else f"{s['k_eff_N_per_m']:.4e}"),
         ("residual (max, scaled)", f"{s['residual_norm']:.2e}"),
         ("iterations", f"{s['iterations']} ({s['method']})"),
         ("solve time [s]", f"{s['solve_time_s']:.4f}"),
     ]
+    if p["overrides"]:
+        rows.insert(1, ("changed from the preset", ", ".join(f"{k}={v}" for k, v in p["overrides"].items())))
     width = max(len(r[0]) for r in rows)
     for k, v in rows:
         print(f"{k:<{width}}  {v}")
+    print_warnings(s["warnings"])
 
 
 def cmd_equilibrium(args) -> int:
     from .equilibrium import solve_equilibrium
 
     config = config_from_args(args)
-    wind = _wind(args)
-    eq = solve_equilibrium(config, wind)
+    eq = solve_equilibrium(config, _wind(args))
     s = eq.summary()
     if args.json:
-        print(json.dumps(s))
+        emit_json(s)
     else:
         _print_equilibrium_table(s)
     return 0
 
 
+def _estimate(estimate, force: bool, hint: str) -> None:
+    from . import budget
+
+    budget.check(estimate, force, hint)
+    if estimate.time_s > 10:
+        print(f"arecibo: {estimate.describe()} (estimated)", file=sys.stderr)
+
+
 def cmd_settle(args) -> int:
+    from . import budget
     from .settle import settle
 
     config = config_from_args(args)
-    res = settle(config, duration_s=args.duration, extra_damping_per_s=args.extra_damping)
+    _estimate(
+        budget.settle(config.n_elements, args.duration, args.output_step),
+        args.force,
+        "shorten --duration or raise --output-step",
+    )
+    res = settle(
+        config,
+        duration_s=args.duration,
+        extra_damping_per_s=args.extra_damping,
+        wind=_wind(args),
+        output_step_s=args.output_step,
+        progress=True,
+    )
     s = res.summary()
     if args.json:
-        print(json.dumps(s))
+        emit_json(s)
     else:
         for k, v in s.items():
-            print(f"{k:<32} {v}")
+            if k not in ("provenance", "warnings"):
+                print(f"{k:<32} {v}")
+        print(f"{'config':<32} {config.name} ({s['provenance']['config_hash']})")
+        print_warnings(s["warnings"])
     return 0
 
 
@@ -154,24 +363,32 @@ def _print_mode_table(table) -> None:
 
 
 def cmd_modal(args) -> int:
-    from pathlib import Path
-
+    from . import budget
     from .modal import modal_analysis
+    from .outputs import ensure_writable_dir
 
     if args.modes < 1:
         raise ConfigError("--modes", args.modes, "an integer >= 1")
     config = config_from_args(args)
-    modal = modal_analysis(config, _wind(args), damped=not args.undamped)
+    out = ensure_writable_dir("--out", args.out) if args.out else None
+    _estimate(budget.modal(config.n_elements), args.force, "lower --elements")
+    fallback = False
+    estimate = budget.modal(config.n_elements)
+    modal = modal_analysis(config, _wind(args), damped=not args.undamped, progress=estimate.time_s > 10)
     table = modal.table.head(args.modes)
-    if args.out:
+    if out is not None:
         from .plotting import plot_mode_shapes
 
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        modal.table.to_csv(out / "modes.csv", index=False)
-        plot_mode_shapes(modal, list(range(min(args.modes, 6))), out / "mode_shapes.png")
+        out, fallback = _save_or_fallback(
+            out,
+            "modal",
+            lambda d: (
+                modal.table.to_csv(d / "modes.csv", index=False),
+                plot_mode_shapes(modal, list(range(min(args.modes, 6))), d / "mode_shapes.png"),
+            ),
+        )
     if args.json:
-        print(json.dumps(modal.summary(args.modes)))
+        emit_json(modal.summary(args.modes))
     else:
         print(
             f"{config.name}, {config.n_elements} elements per cable, wind {args.wind_speed:g} m/s; "
@@ -179,7 +396,24 @@ def cmd_modal(args) -> int:
             f"largest |lambda| {modal.max_eigenvalue_magnitude:.4g} 1/s, K asymmetry {modal.stiffness_asymmetry:.2e}"
         )
         _print_mode_table(table)
-    return 0
+    return EXIT_OUTPUT_FALLBACK if fallback else 0
+
+
+def _save_or_fallback(folder, what: str, save) -> tuple[Path, bool]:
+    """Run ``save(folder)``; if the folder fails after all, save into a fresh temporary folder and say so.
+
+    Returns (the folder the results are in, whether it is the fallback): a finished run is never lost.
+    """
+    from .outputs import fallback_dir
+
+    try:
+        save(Path(folder))
+        return Path(folder), False
+    except OSError as exc:
+        other = fallback_dir(what)
+        save(other)
+        print(f"arecibo: could not write {folder} ({exc}); the results are in {other}", file=sys.stderr)
+        return other, True
 
 
 def wind_field_from_args(args):
@@ -187,15 +421,23 @@ def wind_field_from_args(args):
     from .model.wind import Ramp, Turbulence, WindField
 
     mean = _wind(args)
-    ramp = None if args.no_ramp or mean.speed_m_s == 0 else Ramp(start_s=args.ramp_start, end_s=args.ramp_end)
+    ramp = None
+    if not args.no_ramp and mean.speed_m_s > 0:
+        ramp = Ramp(
+            start_s=0.1 if args.ramp_start is None else args.ramp_start,
+            end_s=1.1 if args.ramp_end is None else args.ramp_end,
+        )
     turbulence = None
     if args.turbulence_intensity is not None:
+        given = {
+            "length_scale_m": args.length_scale,
+            "spectrum": args.spectrum,
+            "seed": args.seed,
+            "n_harmonics": args.harmonics,
+            "max_frequency_hz": args.max_frequency,
+        }
         turbulence = Turbulence(
-            intensity=args.turbulence_intensity,
-            length_scale_m=args.length_scale,
-            spectrum=args.spectrum,
-            seed=args.seed,
-            n_harmonics=args.harmonics,
+            intensity=args.turbulence_intensity, **{k: v for k, v in given.items() if v is not None}
         )
     return WindField(mean=mean, ramp=ramp, turbulence=turbulence)
 
@@ -213,13 +455,24 @@ def _print_indicators(summary: dict) -> None:
         f"{s['n_error_test_failures']} error-test and {s['n_nonlinear_failures']} nonlinear failures; "
         f"wall {s['wall_time_s']:.3f} s ({s['realtime_ratio']:.3g} x real time), build {s['build_time_s']:.2f} s"
     )
+    print_warnings(summary["warnings"])
 
 
 def cmd_simulate(args) -> int:
+    from . import budget
+    from .outputs import ensure_writable_dir
     from .simulate import simulate
 
     config = config_from_args(args)
     wind = wind_field_from_args(args)
+    out = ensure_writable_dir("--out", args.out) if args.out else None
+    _estimate(
+        budget.simulation(
+            config.n_elements, args.duration, args.output_step, args.integrator, wind.turbulence is not None
+        ),
+        args.force,
+        "shorten --duration or raise --output-step",
+    )
     sim = simulate(
         config,
         wind,
@@ -234,27 +487,35 @@ def cmd_simulate(args) -> int:
         progress=True,
     )
     summary = sim.summary()
-    if args.out:
-        sim.save(args.out, args.format)
-        sim.plot(args.out)
+    fallback = False
+    if out is not None:
+        out, fallback = _save_or_fallback(out, "simulate", lambda d: (sim.save(d, args.format or "csv"), sim.plot(d)))
     if args.json:
-        print(json.dumps(summary))
+        emit_json(summary)
     else:
         w = sim.wind.mean
         print(
             f"{config.name}, {config.n_elements} elements per cable, {w.speed_m_s:g} m/s toward {w.direction_deg:g} deg"
             + (", turbulent" if sim.wind.turbulence is not None else "")
-            + f", {args.duration:g} s"
+            + f", {args.duration:g} s (config {summary['provenance']['config_hash']})"
         )
         _print_indicators(summary)
-    return 0
+    return EXIT_OUTPUT_FALLBACK if fallback else 0
 
 
 def _directions(text: str) -> tuple[float, ...]:
+    parts = [d.strip() for d in text.split(",")]
+    if any(not d for d in parts):
+        raise argparse.ArgumentTypeError(
+            f"--directions takes degrees separated by commas, with no empty entry: {text!r}"
+        )
     try:
-        return tuple(float(d) for d in text.split(",") if d.strip())
+        values = tuple(float(d) for d in parts)
     except ValueError:
         raise argparse.ArgumentTypeError(f"--directions takes degrees separated by commas, not {text!r}") from None
+    if len(set(values)) != len(values):
+        raise argparse.ArgumentTypeError(f"--directions lists a direction twice: {text!r}")
+    return values
 
 
 def cmd_optimise(args) -> int:
@@ -273,9 +534,10 @@ def cmd_optimise(args) -> int:
     s = opt.summary()
     allowed = config.cables.breaking_strength_n / problem.safety_factor
     if args.json:
-        print(json.dumps(s))
+        emit_json(s)
     else:
         rows = [
+            ("configuration", f"{config.name} (config {s['provenance']['config_hash']})"),
             ("attachment radius [m]", f"{s['attach_radius_m']:.4f}"),
             (
                 "objective (each term 1 at 38.01 m)",
@@ -297,7 +559,7 @@ def cmd_optimise(args) -> int:
 
 
 def cmd_study(args) -> int:
-    from .studies import ALL, STUDIES, study_main
+    from .studies import ALL, STUDIES, run_study
 
     if args.name == "list":
         width = max(len(n) for n in STUDIES)
@@ -310,84 +572,122 @@ def cmd_study(args) -> int:
         if name not in STUDIES:
             raise ConfigError("study", name, "one of list, all, " + ", ".join(STUDIES))
     rest = list(args.rest)
+    if args.name == "all" and any(a in ("-h", "--help") for a in rest):
+        print("arecibo study all [--quick] [--out DIR] [--workers N] [--scheduler ADDRESS] [--cache-dir DIR]")
+        return 0
+    worst = 0
     for name in names:
-        code = study_main(name)(rest)
-        if code:
+        code = run_study(name, rest)
+        if code and code != 7:
             return code
-    return 0
+        worst = max(worst, code)
+    return worst
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (usage is in --help), exit 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="arecibo", description=__doc__)
+    fmt = argparse.ArgumentDefaultsHelpFormatter
+    parser = _Parser(
+        prog="arecibo",
+        description="The Arecibo cable-suspended platform, built once as a CasADi graph.",
+        epilog=_epilog(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    from . import __version__
+
+    parser.add_argument("--version", action="version", version=f"arecibo_casadi {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
-    p_eq = sub.add_parser("equilibrium", help="static equilibrium (and steady-wind mean response)")
+    def add(name, **kw):
+        return sub.add_parser(name, formatter_class=fmt, epilog=_epilog(), **kw)
+
+    p_eq = add("equilibrium", help="static equilibrium (and steady-wind mean response)")
     add_config_arguments(p_eq)
     p_eq.add_argument("--json", action="store_true", help="print one JSON object")
     p_eq.set_defaults(func=cmd_equilibrium)
 
-    p_st = sub.add_parser("settle", help="release from the unstretched configuration and integrate (section 6.6)")
+    p_st = add("settle", help="release from the unstretched configuration and integrate (section 6.6)")
     add_config_arguments(p_st)
     p_st.add_argument("--duration", type=float, default=1500.0, metavar="S", help="simulated time")
+    p_st.add_argument("--output-step", type=float, default=1.0, metavar="S", help="sampling step of the history")
     p_st.add_argument(
         "--extra-damping", type=float, default=0.0, metavar="PER_S", help="mass-proportional damping (zero at rest)"
     )
-    p_st.add_argument("--json", action="store_true")
+    p_st.add_argument("--force", action="store_true", help="run even above the size limits")
+    p_st.add_argument("--json", action="store_true", help="print one JSON object")
     p_st.set_defaults(func=cmd_settle)
 
-    p_mo = sub.add_parser("modal", help="linearised modes at the (steady-wind) equilibrium")
+    p_mo = add("modal", help="linearised modes at the (steady-wind) equilibrium")
     add_config_arguments(p_mo)
     p_mo.add_argument("--modes", type=int, default=12, metavar="K", help="number of lowest modes to print")
     p_mo.add_argument("--undamped", action="store_true", help="drop the damping matrix")
     p_mo.add_argument("--json", action="store_true", help="print one JSON object")
     p_mo.add_argument("--out", metavar="DIR", help="write modes.csv and mode_shapes.png here")
+    p_mo.add_argument("--force", action="store_true", help="run even above the size limits")
     p_mo.set_defaults(func=cmd_modal)
 
     from .simulate.integrators import INTEGRATORS
 
-    p_si = sub.add_parser("simulate", help="time-domain wind run (chapter 6): indicators, time series, figures")
+    p_si = add("simulate", help="time-domain wind run (chapter 6): indicators, time series, figures")
     add_config_arguments(p_si)
-    p_si.add_argument("--duration", type=float, default=70.0, metavar="S", help="simulated time (default 70)")
-    p_si.add_argument("--output-step", type=float, default=0.1, metavar="S", help="sampling step (default 0.1)")
+    p_si.add_argument("--duration", type=float, default=70.0, metavar="S", help="simulated time")
+    p_si.add_argument("--output-step", type=float, default=0.1, metavar="S", help="sampling step")
     g = p_si.add_argument_group("wind history")
-    g.add_argument("--ramp-start", type=float, default=0.1, metavar="S", help="ramp from zero starts (0.1)")
-    g.add_argument("--ramp-end", type=float, default=1.1, metavar="S", help="full wind from (1.1)")
+    g.add_argument("--ramp-start", type=float, metavar="S", help="ramp from zero starts (default 0.1)")
+    g.add_argument("--ramp-end", type=float, metavar="S", help="full wind from (default 1.1)")
     g.add_argument("--no-ramp", action="store_true", help="full wind from t = 0")
     g.add_argument("--turbulence-intensity", type=float, metavar="I", help="sigma_u / mean speed: turns gusts on")
-    g.add_argument("--length-scale", type=float, default=150.0, metavar="M", help="longitudinal length scale")
-    g.add_argument("--spectrum", choices=["von_karman", "kaimal"], default="von_karman")
-    g.add_argument("--seed", type=int, default=0, metavar="K", help="gust seed")
-    g.add_argument("--harmonics", type=int, default=200, metavar="N", help="gust harmonics per component")
+    g.add_argument("--length-scale", type=float, metavar="M", help="longitudinal length scale (default 150)")
+    g.add_argument("--spectrum", choices=["von_karman", "kaimal"], help="gust spectrum (default von_karman)")
+    g.add_argument("--seed", type=int, metavar="K", help="gust seed (default 0)")
+    g.add_argument("--harmonics", type=int, metavar="N", help="gust harmonics per component (default 200)")
+    g.add_argument("--max-frequency", type=float, metavar="HZ", help="highest gust frequency (default 2)")
     g = p_si.add_argument_group("integrator")
-    g.add_argument("--integrator", choices=list(INTEGRATORS), default="cvodes-bdf")
+    g.add_argument("--integrator", choices=list(INTEGRATORS), default="cvodes-bdf", help="integrator")
     g.add_argument("--rtol", type=float, help="relative tolerance (adaptive integrators)")
     g.add_argument("--atol", type=float, help="absolute tolerance on the motion (adaptive integrators)")
     g.add_argument("--step", type=float, metavar="S", help="step (fixed-step integrators)")
     g.add_argument("--max-order", type=int, help="maximum order (CVODES, IDAS)")
-    g.add_argument("--jit", action="store_true", help="compile the RK4 step to C (seconds, once)")
+    g.add_argument("--jit", action="store_true", help="compile the rk4 step or radau5 stages to C (seconds, once)")
     p_si.add_argument("--out", metavar="DIR", help="write time series, indicators, summary.json and PNG figures")
-    p_si.add_argument("--format", choices=["csv", "parquet"], default="csv", help="time-series file format")
+    p_si.add_argument("--format", choices=["csv", "parquet"], help="time-series file format (default csv)")
+    p_si.add_argument("--force", action="store_true", help="run even above the size limits")
     p_si.add_argument("--json", action="store_true", help="print one JSON object")
     p_si.set_defaults(func=cmd_simulate)
 
-    p_op = sub.add_parser("optimise", help="design optimisation with IPOPT (exact derivatives)")
+    p_op = add("optimise", help="design optimisation with IPOPT (exact derivatives)")
     op_sub = p_op.add_subparsers(dest="target", required=True)
-    p_at = op_sub.add_parser("attachment", help="cable-platform attachment radius against tilt and error (s. 7.6)")
+    p_at = op_sub.add_parser(
+        "attachment",
+        help="cable-platform attachment radius against tilt and error (s. 7.6)",
+        formatter_class=fmt,
+        epilog=_epilog(),
+    )
     add_config_arguments(p_at)
     p_at.set_defaults(wind_speed=10.0)
     p_at.add_argument("--directions", type=_directions, default=(0.0, 30.0, 60.0), metavar="D1,D2,...")
     p_at.add_argument("--weight-tilt", type=float, default=1.0, metavar="W", help="weight of tilt/tilt_ref")
     p_at.add_argument("--safety-factor", type=float, default=1.4, metavar="S", help="on the breaking strength")
     p_at.add_argument("--aggregate", choices=["worst", "mean"], default="worst", help="over the directions")
-    p_at.add_argument("--min-radius", type=float, default=15.0, metavar="M")
-    p_at.add_argument("--max-radius", type=float, default=55.0, metavar="M")
-    p_at.add_argument("--json", action="store_true")
+    p_at.add_argument("--min-radius", type=float, default=15.0, metavar="M", help="lower bound of the radius")
+    p_at.add_argument("--max-radius", type=float, default=55.0, metavar="M", help="upper bound of the radius")
+    p_at.add_argument("--json", action="store_true", help="print one JSON object")
     p_at.set_defaults(func=cmd_optimise)
 
     p_sd = sub.add_parser(
         "study",
-        help="scripted studies (arecibo study list)",
-        description="arecibo study NAME [--quick] [--out DIR] [--workers N] [--scheduler ADDRESS] [--cache-dir DIR]",
+        help="scripted studies (arecibo study list; arecibo study NAME --help)",
+        description="arecibo study NAME [--quick] [--out DIR] (default arecibo-results/NAME); the sweep studies "
+        "also take --workers N, --scheduler ADDRESS, --cache-dir DIR, --keep-going. "
+        "`arecibo study NAME --help` shows a study's own options.",
+        epilog=_epilog(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p_sd.add_argument("name", help="a study name, 'list' or 'all'")
     p_sd.add_argument("rest", nargs=argparse.REMAINDER, help="the study's own options")
@@ -395,11 +695,30 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+def _quiet_stdout() -> None:
+    """After a closed pipe: send what Python still flushes at exit to /dev/null instead of an error."""
     try:
-        return args.func(args)
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the ``arecibo`` command; returns its exit code (:data:`EXIT_CODES`)."""
+    from .interrupt import Interrupted
+    from .sweep import SweepInterrupted
+
+    if threading.current_thread() is threading.main_thread():
+        # Ctrl-C must stop a command even when it was started with SIGINT ignored (a shell's background job)
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        check_flags(args, parser)
+        code = args.func(args)
+        sys.stdout.flush()  # inside the boundary: a closed pipe shows here, not at interpreter exit
+        return code
     except ConfigError as exc:
         print(f"arecibo: configuration error: {exc}", file=sys.stderr)
         return 2
@@ -412,6 +731,17 @@ def main(argv: list[str] | None = None) -> int:
     except AreciboError as exc:
         print(f"arecibo: {exc}", file=sys.stderr)
         return 4
+    except (Interrupted, SweepInterrupted) as exc:
+        print(f"arecibo: {exc}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except KeyboardInterrupt:
+        print("arecibo: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        _quiet_stdout()
+        return EXIT_BROKEN_PIPE
+    except SystemExit as exc:  # argparse: --help, --version (0) and usage errors (2), already printed
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -15,6 +15,7 @@ whole sweep.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import math
 from dataclasses import dataclass, field
@@ -302,7 +303,12 @@ class AreciboConfig:
             )
 
     def replace(self, **changes) -> AreciboConfig:
-        """A copy with fields changed; dotted names reach sub-configs (``'platform.mass_kg'``)."""
+        """A copy with fields changed; dotted names reach sub-configs (``'platform.mass_kg'``).
+
+        A copy that differs from this configuration no longer carries its plain name: ``original`` with a new mass
+        is ``original (modified)``, so a result can never claim a preset it was not run on. Pass ``name`` to name
+        the new configuration yourself (the presets do).
+        """
         nested: dict[str, dict] = {}
         top: dict = {}
         for key, value in changes.items():
@@ -324,16 +330,74 @@ class AreciboConfig:
         for k in top:
             if k not in valid:
                 raise ConfigError(k, k, "a field of AreciboConfig")
-        return dataclasses.replace(self, **top)
+        new = dataclasses.replace(self, **top)
+        if "name" not in changes and new != self:
+            new = dataclasses.replace(new, name=self.base_name + MODIFIED_SUFFIX)
+        return new
+
+    @property
+    def base_name(self) -> str:
+        """The preset this configuration was made from (``name`` without the modified suffix)."""
+        return self.name.removesuffix(MODIFIED_SUFFIX)
 
     def to_dict(self) -> dict:
-        """Plain dict of every field (for JSON metadata of saved results)."""
-        return dataclasses.asdict(self)
+        """Every field as plain JSON values (strict JSON: a rigid tower is ``k_eff_n_per_m: null, rigid: true``)."""
+        d = dataclasses.asdict(self)
+        k = d["towers"]["k_eff_n_per_m"]
+        d["towers"]["rigid"] = k is not None and math.isinf(k)
+        if d["towers"]["rigid"]:
+            d["towers"]["k_eff_n_per_m"] = None
+        d["towers"]["geometry"] = [dict(g) for g in d["towers"]["geometry"]]
+        return d
 
     def to_json(self) -> str:
-        def default(o):
-            if isinstance(o, float) and math.isinf(o):
-                return "inf"
-            return str(o)
+        return json.dumps(self.to_dict(), sort_keys=True, allow_nan=False)
 
-        return json.dumps(self.to_dict(), default=default, sort_keys=True)
+    @classmethod
+    def from_dict(cls, data: dict) -> AreciboConfig:
+        """The configuration that :meth:`to_dict` wrote (exactly); unknown keys are a ConfigError."""
+        if not isinstance(data, dict):
+            raise ConfigError("config", type(data).__name__, "a mapping of configuration fields")
+        data = dict(data)
+        subs = {"cables": CableConfig, "towers": TowerConfig, "platform": PlatformConfig, "aero": AeroConfig}
+        kwargs: dict = {}
+        for key, value in data.items():
+            if key in subs:
+                sub = dict(value)
+                if key == "towers":
+                    rigid = sub.pop("rigid", False)
+                    if rigid:
+                        sub["k_eff_n_per_m"] = math.inf
+                    if "geometry" in sub:
+                        sub["geometry"] = tuple(TowerGeometry(**g) for g in sub["geometry"])
+                if key == "platform" and sub.get("inertia_kg_m2") is not None:
+                    sub["inertia_kg_m2"] = tuple(sub["inertia_kg_m2"])
+                valid = {f.name for f in dataclasses.fields(subs[key])}
+                for k in sub:
+                    if k not in valid:
+                        raise ConfigError(f"{key}.{k}", k, "a field of " + subs[key].__name__)
+                kwargs[key] = subs[key](**sub)
+            else:
+                if key not in {f.name for f in dataclasses.fields(cls)}:
+                    raise ConfigError(key, key, "a field of AreciboConfig")
+                kwargs[key] = value
+        return cls(**kwargs)
+
+    def fingerprint(self) -> str:
+        """sha256 (16 hex digits) of every resolved number: two configurations with one fingerprint are equal."""
+        return hashlib.sha256(self.to_json().encode()).hexdigest()[:16]
+
+
+#: the name suffix of a configuration changed from a named one (see :meth:`AreciboConfig.replace`)
+MODIFIED_SUFFIX = " (modified)"
+
+
+def flatten(d: dict, prefix: str = "") -> dict:
+    """Dotted names of a nested dict's leaves (``{"platform": {"mass_kg": 1}}`` -> ``{"platform.mass_kg": 1}``)."""
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(flatten(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out

@@ -32,6 +32,7 @@ from .model.assemble import Structure, System, build_system, structure_of
 from .model.parameters import INDEX, parameter_vector
 from .model.state import StateLayout
 from .model.wind import CALM, SteadyWind
+from .provenance import provenance
 
 #: default tolerance on the scaled residual (max norm): forces in units of the platform weight
 DEFAULT_TOL = 1e-10
@@ -108,6 +109,13 @@ class Equilibrium:
     def n_slack_elements(self) -> int:
         return int(np.sum(self.tensions_n <= 0.0))
 
+    @property
+    def warnings(self) -> list[str]:
+        """Physically absurd but valid results (cable over its breaking strength, slack, below the dish)."""
+        from .checks import equilibrium_warnings
+
+        return equilibrium_warnings(self)
+
     def summary(self) -> dict:
         """The reported quantities as plain JSON-ready values (keys with units)."""
         return {
@@ -133,6 +141,8 @@ class Equilibrium:
             "solve_time_s": self.solve_time_s,
             "method": self.method,
             "continuation_steps": self.continuation_steps,
+            "warnings": self.warnings,
+            "provenance": provenance(self.config, tolerance=self.extras.get("tolerance")),
         }
 
 

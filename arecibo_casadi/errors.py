@@ -18,11 +18,11 @@ class ConfigError(AreciboError, ValueError):
     offending field (for example ``platform.mass_kg``).
     """
 
-    def __init__(self, field: str, value: object, valid: str):
+    def __init__(self, field: str, value: object, valid: str, *, message: str | None = None):
         self.field = field
         self.value = value
         self.valid = valid
-        super().__init__(f"{field} = {value!r} is invalid: must be {valid}")
+        super().__init__(message or f"{field} = {value!r} is invalid: must be {valid}")
 
 
 class ConvergenceError(AreciboError, RuntimeError):

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import functools
 import math
+import sys
 import time
 from dataclasses import dataclass, field
 
@@ -48,6 +49,7 @@ from .model.assemble import Structure, build_system, structure_of
 from .model.parameters import INDEX, parameter_vector, symbol
 from .model.state import StateLayout
 from .model.wind import CALM, SteadyWind
+from .provenance import provenance
 
 #: relative frequency gap below which two modes count as one degenerate (symmetric) pair
 DEGENERACY_RTOL = 1e-6
@@ -174,6 +176,8 @@ class ModalAnalysis:
             "stiffness_asymmetry": self.stiffness_asymmetry,
             "solve_time_s": self.solve_time_s,
             "modes": rows.to_dict(orient="records"),
+            "warnings": self.equilibrium.warnings,
+            "provenance": provenance(self.config, damped=self.damped),
         }
 
 
@@ -301,14 +305,22 @@ def modal_analysis(
     *,
     equilibrium: Equilibrium | None = None,
     damped: bool = True,
+    progress: bool = False,
 ) -> ModalAnalysis:
     """Modes of ``config`` linearised at its equilibrium under the steady ``wind``.
 
     ``equilibrium`` skips the solve when given (it must belong to ``config`` and
     ``wind``). With ``damped=False`` the damping matrix is dropped (cable
     damping and aerodynamic damping), leaving the undamped modes of M and K.
+    ``progress`` prints each stage and its elapsed time on stderr (for long runs).
     """
     t0 = time.perf_counter()
+
+    def stage(name: str) -> None:
+        if progress:
+            print(f"modal: {name} (at {time.perf_counter() - t0:.1f} s)", file=sys.stderr, flush=True)
+
+    stage("equilibrium and graph")
     if equilibrium is None:
         equilibrium = solve_equilibrium(config, wind)
     structure = structure_of(config)
@@ -316,6 +328,7 @@ def modal_analysis(
     lay = system.layout
     nq = lay.nq
     p = parameter_vector(config)
+    stage("linearisation")
     lin = linearisation_function(structure)
     a, d_defl, d_tens, _ = (np.asarray(m) for m in lin(equilibrium.state, wind.vector(), p))
     mass = np.asarray(system.mass_matrix(p))
@@ -328,6 +341,7 @@ def modal_analysis(
     m_inv_k = np.linalg.solve(mass, stiffness)
     m_inv_c = np.linalg.solve(mass, damping)
     first_order = np.block([[np.zeros((nq, nq)), np.eye(nq)], [-m_inv_k, -m_inv_c]])
+    stage(f"eigen-solve of {2 * nq} states")
     lam, vec = scipy.linalg.eig(first_order)
     # one eigenvalue per conjugate pair; real (overdamped) roots are kept and counted
     tol = 1e-9 * np.max(np.abs(lam))
@@ -340,6 +354,7 @@ def modal_analysis(
     shapes = np.column_stack([_mass_normalise(phis[:, k], mass) for k in range(phis.shape[1])])
     shapes = _align_degenerate(shapes, np.abs(eig), mass, lay)
 
+    stage("energy shares and labels")
     ea_over_le = p[INDEX["cable_area_m2"]] * p[INDEX["cable_modulus_pa"]] * config.n_elements
     ea_over_le /= p[INDEX["tower_radius_m"]] - p[INDEX["attach_radius_m"]]
     k_eff = equilibrium.k_eff_per_tower_n_per_m

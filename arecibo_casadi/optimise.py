@@ -96,8 +96,14 @@ class AttachmentOptimum:
     reference_error_m: float
     reference_tilt_rad: float
     extras: dict = field(default_factory=dict)
+    #: the configuration at the optimum (the given one with the optimal attachment radius)
+    config: AreciboConfig | None = None
 
     def summary(self) -> dict:
+        from dataclasses import asdict
+
+        from .provenance import provenance
+
         return {
             "attach_radius_m": self.attach_radius_m,
             "objective": self.objective,
@@ -116,6 +122,8 @@ class AttachmentOptimum:
             "weight_tilt": self.problem.weight_tilt,
             "safety_factor": self.problem.safety_factor,
             "aggregate": self.problem.aggregate,
+            "warnings": [],
+            "provenance": None if self.config is None else provenance(self.config, problem=asdict(self.problem)),
         }
 
 
@@ -313,6 +321,7 @@ def optimise_attachment(
         reference_error_m=e_ref,
         reference_tilt_rad=t_ref,
         extras={"objective_rootfinder": fig["objective"], "total_time_s": time.perf_counter() - t_start},
+        config=config.replace(**{"platform.attach_radius_m": radius}),
     )
 
 

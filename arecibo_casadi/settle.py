@@ -17,20 +17,23 @@ from __future__ import annotations
 
 import functools
 import math
+import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
 import pandas as pd
 
 from .config import AreciboConfig
-from .errors import ConfigError, IntegrationError
+from .errors import ConfigError, ConvergenceError, IntegrationError
 from .geometry import attachment_points_body, tower_rest_points
+from .interrupt import Interrupted, sigint_guard, was_interrupt
 from .model.assemble import Structure, build_system, structure_of
 from .model.parameters import parameter_vector
 from .model.state import StateLayout
 from .model.wind import CALM, SteadyWind
+from .provenance import provenance
 
 
 def unstretched_state(config: AreciboConfig) -> np.ndarray:
@@ -78,6 +81,10 @@ class SettleResult:
     extra_damping_per_s: float
     wall_time_s: float
     n_steps: int
+    wind: SteadyWind = CALM
+    #: distance of the final centre of mass from the rootfinder's equilibrium, m (None: no equilibrium found)
+    distance_from_equilibrium_m: float | None = None
+    settings: dict = field(default_factory=dict)
 
     @property
     def final_cm_m(self) -> np.ndarray:
@@ -90,15 +97,32 @@ class SettleResult:
         late = self.history[self.history.time_s >= self.duration_s - window]
         return float(late.cm_z_m.max() - late.cm_z_m.min())
 
+    @property
+    def warnings(self) -> list[str]:
+        """An unsettled run says so (see :mod:`arecibo_casadi.checks`)."""
+        from .checks import settle_warnings
+
+        return settle_warnings(self.late_amplitude_m(), self.distance_from_equilibrium_m)
+
+    @property
+    def settled(self) -> bool:
+        return not self.warnings
+
     def summary(self) -> dict:
         return {
             "preset": self.config.name,
+            "wind_speed_m_s": self.wind.speed_m_s,
+            "wind_direction_deg": self.wind.direction_deg,
             "duration_s": self.duration_s,
             "extra_damping_per_s": self.extra_damping_per_s,
             "final_cm_m": self.final_cm_m.tolist(),
             "late_peak_to_peak_z_m": self.late_amplitude_m(),
+            "distance_from_equilibrium_m": self.distance_from_equilibrium_m,
+            "settled": self.settled,
             "n_steps": self.n_steps,
             "wall_time_s": self.wall_time_s,
+            "warnings": self.warnings,
+            "provenance": provenance(self.config, **self.settings),
         }
 
 
@@ -112,16 +136,30 @@ def settle(
     rtol: float = 1e-8,
     atol: float = 1e-8,
     chunk_s: float = 50.0,
+    progress: bool = False,
 ) -> SettleResult:
-    """Release ``config`` from the unstretched configuration and integrate for ``duration_s``."""
+    """Release ``config`` from the unstretched configuration and integrate for exactly ``duration_s`` under ``wind``.
+
+    The run is cut into equal chunks of at most ``chunk_s`` (one reused CVODES integrator); the history is sampled
+    every ``output_step_s`` (rounded so that each chunk holds a whole number of samples). ``progress`` shows a bar on
+    stderr for runs longer than two seconds. At the end the final state is compared with the rootfinder's
+    equilibrium under the same wind (``distance_from_equilibrium_m``; :attr:`SettleResult.warnings`). Ctrl-C raises
+    :class:`~arecibo_casadi.interrupt.Interrupted` with the time reached.
+    """
     if not (duration_s > 0 and math.isfinite(duration_s)):
         raise ConfigError("duration_s", duration_s, "a finite number > 0")
     if not (extra_damping_per_s >= 0 and math.isfinite(extra_damping_per_s)):
         raise ConfigError("extra_damping_per_s", extra_damping_per_s, "a finite number >= 0")
+    if not (output_step_s > 0 and math.isfinite(output_step_s) and output_step_s <= duration_s):
+        raise ConfigError("output_step_s", output_step_s, f"a number in (0, duration_s = {duration_s:g}]")
+    if not (chunk_s > 0 and math.isfinite(chunk_s)):
+        raise ConfigError("chunk_s", chunk_s, "a finite number > 0")
+    if not isinstance(wind, SteadyWind):
+        raise ConfigError("wind", type(wind).__name__, "a SteadyWind (settle has no ramp or gusts)")
     structure = structure_of(config)
     system = build_system(structure)
-    chunk = min(chunk_s, duration_s)
-    n_chunks = int(math.ceil(duration_s / chunk - 1e-9))
+    n_chunks = int(math.ceil(duration_s / chunk_s - 1e-9))
+    chunk = duration_s / n_chunks  # equal chunks: the run ends at duration_s exactly
     n_out = max(1, int(round(chunk / output_step_s)))
     integ = _chunk_integrator(structure, chunk, n_out, rtol, atol)
     p = parameter_vector(config, extra_damping_per_s=extra_damping_per_s)
@@ -131,23 +169,42 @@ def settle(
     times, cms, tilts, defl = [0.0], [x[lay.cm]], [0.0], [0.0]
     out_fn = system.outputs.map(n_out)  # built once: every chunk has n_out output points
     steps = 0
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=n_chunks, desc=f"settle {duration_s:g} s", unit="chunk", delay=2.0, file=sys.stderr)
     t0 = time.perf_counter()
-    for i in range(n_chunks):
-        try:
-            res = integ(x0=x, p=wp)
-        except RuntimeError as exc:
-            raise IntegrationError("CVODES failed during settle", time_reached_s=i * chunk, detail=str(exc)) from exc
-        xs = np.asarray(res["xf"])
-        if not np.all(np.isfinite(xs)):
-            raise IntegrationError("non-finite state during settle", time_reached_s=i * chunk)
-        steps += int(integ.stats().get("nsteps", 0))
-        tgrid = i * chunk + np.linspace(0.0, chunk, n_out + 1)[1:]
-        outs = out_fn(xs, wp[:3], wp[3:])
-        times.extend(tgrid.tolist())
-        cms.extend(xs[lay.cm, :].T.tolist())
-        tilts.extend(np.asarray(outs[4]).ravel().tolist())
-        defl.extend(np.asarray(outs[0])[0, :].ravel().tolist())
-        x = xs[:, -1]
+    try:
+        with sigint_guard():
+            for i in range(n_chunks):
+                try:
+                    res = integ(x0=x, p=wp)
+                except BaseException as exc:
+                    if was_interrupt(exc):
+                        raise Interrupted("settle", time_reached_s=i * chunk) from None
+                    if isinstance(exc, RuntimeError):
+                        raise IntegrationError(
+                            "CVODES failed during settle", time_reached_s=i * chunk, detail=str(exc)[:400]
+                        ) from exc
+                    raise
+                xs = np.asarray(res["xf"])
+                if not np.all(np.isfinite(xs)):
+                    raise IntegrationError("non-finite state during settle", time_reached_s=i * chunk)
+                steps += int(integ.stats().get("nsteps", 0))
+                tgrid = i * chunk + np.linspace(0.0, chunk, n_out + 1)[1:]
+                outs = out_fn(xs, wp[:3], wp[3:])
+                times.extend(tgrid.tolist())
+                cms.extend(xs[lay.cm, :].T.tolist())
+                tilts.extend(np.asarray(outs[4]).ravel().tolist())
+                defl.extend(np.asarray(outs[0])[0, :].ravel().tolist())
+                x = xs[:, -1]
+                if bar is not None:
+                    bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+    wall = time.perf_counter() - t0
     cms = np.asarray(cms)
     history = pd.DataFrame(
         {
@@ -159,12 +216,28 @@ def settle(
             "deflection_t1_m": defl,
         }
     )
+    from .equilibrium import solve_equilibrium
+
+    try:
+        eq = solve_equilibrium(config, wind)
+        distance = float(np.linalg.norm(x[lay.cm] - eq.cm_position_m))
+    except ConvergenceError:
+        distance = None
     return SettleResult(
         config=config,
         history=history,
         final_state=x,
-        duration_s=n_chunks * chunk,
+        duration_s=float(duration_s),
         extra_damping_per_s=extra_damping_per_s,
-        wall_time_s=time.perf_counter() - t0,
+        wall_time_s=wall,
         n_steps=steps,
+        wind=wind,
+        distance_from_equilibrium_m=distance,
+        settings={
+            "integrator": "cvodes-bdf (max order 2)",
+            "rtol": rtol,
+            "atol": atol,
+            "chunk_s": chunk,
+            "output_step_s": chunk / n_out,
+        },
     )

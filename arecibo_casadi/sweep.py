@@ -10,8 +10,15 @@ A case is one row of a pandas DataFrame. Columns it understands:
   ``max_frequency_hz``;
 * the run: ``dynamic`` (True: a wind run as well as the steady equilibrium),
   ``duration_s`` (70), ``output_step_s`` (0.1), ``integrator`` (``rk4``);
-* anything else (``label``, ``test``, ...) is carried through untouched and
-  does not enter the case's identity.
+* labels (:data:`META_COLUMNS`, or any column starting with ``meta.``) are
+  carried through untouched and do not enter the case's identity.
+
+Any other column is an error naming it and the closest valid names (a typo such
+as ``wind_sped_m_s`` must not run a calm case). A configuration value may be
+``None`` (an object column) for "the preset's value"; a NaN there is an error,
+as is a non-integer count. In the run columns NaN means the default
+(``turbulence_intensity`` NaN: no turbulence). Every row's configuration is
+built and validated before any case runs.
 
 :func:`run_case` returns one flat dict: the steady-wind equilibrium figures
 (``static_*``), the run's indicators (``<metric>_avg|rms|peak``), solver
@@ -22,8 +29,13 @@ that fails is recorded with its error and does not stop the sweep.
 the hash of its full configuration, the wind, the run settings and the package
 and CasADi versions, so an interrupted sweep resumes where it stopped and an
 unchanged case is never run twice. Failed cases are not stored (a rerun
-retries them). Workers: local processes (one per core by default) or, with
-``scheduler="tcp://host:port"``, a Dask distributed cluster.
+retries them); their number is in ``result.attrs["n_failed"]``. A store file
+that cannot be read is reported by name and recomputed. Workers: local
+processes (one per core by default) or, with ``scheduler="tcp://host:port"``, a
+Dask distributed cluster (unreachable within ``scheduler_timeout_s``: a
+ConfigError). Ctrl-C cancels the pending cases at once, keeps every finished
+one and raises :class:`SweepInterrupted`; local workers ignore Ctrl-C and die
+with their parent, even when it is killed.
 """
 
 from __future__ import annotations
@@ -59,6 +71,18 @@ RUN_COLUMNS = {
     "integrator": "rk4",
 }
 TOP_LEVEL_CONFIG = {"n_elements", "tower_radius_m", "tower_top_z_m", "tower_top_model", "gravity_m_s2"}
+#: labels carried through a sweep untouched (also any column starting with ``meta.``)
+META_COLUMNS = ("label", "test", "variable", "case", "group", "note")
+#: columns whose values must be whole numbers
+INTEGER_COLUMNS = {
+    "n_elements",
+    "cables.n_per_tower",
+    "cables.n_auxiliary",
+    "towers.n_backstay",
+    "towers.n_auxiliary_backstay",
+    "seed",
+    "n_harmonics",
+}
 RESULT_METRICS = (
     "error_in_fp_m",
     "error_out_fp_m",
@@ -97,7 +121,9 @@ def case_spec(row: dict) -> dict:
     spec = {k: (row.get(k) if row.get(k) is not None else default) for k, default in RUN_COLUMNS.items()}
     if row.get("turbulence_intensity") is None:
         spec["turbulence_intensity"] = None
-    overrides = {k: v for k, v in row.items() if ("." in k or k in TOP_LEVEL_CONFIG) and v is not None}
+    overrides = {
+        k: v for k, v in row.items() if not _is_meta(k) and ("." in k or k in TOP_LEVEL_CONFIG) and v is not None
+    }
     # an override equal to the preset's value is no change: the nominal case has one identity in every table
     preset = _preset(spec["preset"])
     overrides = {k: v for k, v in overrides.items() if _preset_value(preset, k) != v}
@@ -146,10 +172,132 @@ def _config(spec: dict):
     overrides = dict(spec["overrides"])
     if overrides.get("towers.k_eff_n_per_m") is not None and overrides["towers.k_eff_n_per_m"] >= 1e19:
         overrides["towers.k_eff_n_per_m"] = math.inf  # JSON has no infinity: 1e20 and above mean rigid
-    for key in ("cables.n_per_tower", "towers.n_backstay", "n_elements"):
-        if key in overrides:
-            overrides[key] = int(overrides[key])
+    for key in INTEGER_COLUMNS & set(overrides):
+        overrides[key] = int(overrides[key])
     return cfg.replace(**overrides) if overrides else cfg
+
+
+def config_columns() -> list[str]:
+    """Every configuration field a case table may set (dotted names)."""
+    import dataclasses
+
+    from .presets import original
+
+    cfg = original()
+    names = sorted(TOP_LEVEL_CONFIG)
+    for f in dataclasses.fields(cfg):
+        sub = getattr(cfg, f.name)
+        if dataclasses.is_dataclass(sub):
+            names += [f"{f.name}.{g.name}" for g in dataclasses.fields(sub)]
+    return names
+
+
+def _is_meta(column: str) -> bool:
+    return column in META_COLUMNS or column.startswith("meta.")
+
+
+def validate_cases(cases: pd.DataFrame) -> None:
+    """Refuse a case table with an unknown column, a NaN configuration value, a non-integer count or an invalid
+    configuration (ConfigError naming the column and row) before anything runs."""
+    import difflib
+
+    valid = list(RUN_COLUMNS) + config_columns()
+    for col in cases.columns:
+        if not isinstance(col, str) or not (col in valid or _is_meta(col)):
+            close = difflib.get_close_matches(str(col), valid, n=3, cutoff=0.6)
+            hint = f"did you mean {', '.join(close)}? " if close else ""
+            raise ConfigError(
+                f"cases column {col!r}",
+                col,
+                f"a known column ({hint}run settings: {', '.join(RUN_COLUMNS)}; configuration fields by dotted "
+                f"name; labels: {', '.join(META_COLUMNS)} or meta.*)",
+            )
+    for i, row in enumerate(cases.to_dict(orient="records")):
+        for col, value in row.items():
+            if _is_meta(col) or col in RUN_COLUMNS and col != "seed" and col != "n_harmonics":
+                continue
+            if isinstance(value, float) and math.isnan(value):
+                if col in RUN_COLUMNS:
+                    continue  # a run column's NaN is its default
+                raise ConfigError(
+                    f"cases row {i} column {col!r}", value, "a number, or None for the preset's value (NaN is refused)"
+                )
+            if col in INTEGER_COLUMNS and value is not None:
+                if isinstance(value, bool) or not (isinstance(value, (int, np.integer)) or float(value).is_integer()):
+                    raise ConfigError(f"cases row {i} column {col!r}", value, "a whole number")
+        spec = case_spec(row)
+        try:
+            _config(spec)
+        except ConfigError as exc:
+            raise ConfigError(f"cases row {i}: {exc.field}", exc.value, exc.valid) from None
+
+
+def preset_where_missing(cases: pd.DataFrame) -> pd.DataFrame:
+    """A sparse case table (each row sets only some configuration columns) with its gaps made explicit: the
+    missing entries of every configuration column become None, "the preset's value" (a NaN there is refused)."""
+    out = cases.copy()
+    for col in out.columns:
+        if col not in RUN_COLUMNS and not _is_meta(col):
+            column = out[col].astype(object)
+            out[col] = column.where(out[col].notna(), None)
+    return out
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a sweep: the pending cases were cancelled; ``kept`` of ``total`` cases are in ``cache_dir``."""
+
+    def __init__(self, kept: int, total: int, cache_dir: Path):
+        self.kept, self.total, self.cache_dir = kept, total, cache_dir
+        super().__init__(f"interrupted: kept {kept} of {total} cases in {cache_dir}; rerun to resume")
+
+
+def _worker_init() -> None:
+    """Local sweep workers: Ctrl-C is the parent's to handle, and a worker never outlives its parent."""
+    import signal
+    import threading
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    parent = os.getppid()
+    try:  # Linux: the kernel kills us when the parent dies, even by SIGKILL
+        import ctypes
+
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+    def watchdog():  # elsewhere (and as a second line): poll for a new parent
+        while True:
+            time.sleep(1.0)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watchdog, daemon=True).start()
+
+
+def _check_scheduler_address(address: str) -> None:
+    import re
+
+    if not (isinstance(address, str) and re.fullmatch(r"(tcp|tls|ws|wss|inproc|ucx)://[^\s/:]+(:\d{1,5})?/?", address)):
+        raise ConfigError("scheduler", address, "a Dask scheduler address such as tcp://127.0.0.1:8786")
+
+
+def _load_stored(path: Path) -> dict | None:
+    """A stored result, or None (with a line on stderr naming the file) when it cannot be read."""
+    import sys
+
+    try:
+        data = json.loads(path.read_text())
+        result = data["result"]
+        if not isinstance(result, dict):
+            raise ValueError("no result object")
+        return result
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        print(f"sweep: stored case {path} is unreadable ({type(exc).__name__}: {exc}); recomputing", file=sys.stderr)
+        try:
+            path.unlink()
+        except OSError:
+            pass
+        return None
 
 
 def run_case(row: dict) -> dict:
@@ -229,6 +377,7 @@ def run_sweep(
     *,
     workers: int | None = None,
     scheduler: str | None = None,
+    scheduler_timeout_s: float = 10.0,
     cache_dir: str | Path | None = None,
     progress: bool = True,
     description: str = "sweep",
@@ -236,16 +385,25 @@ def run_sweep(
     """Run every case of ``cases`` (rows) and return the cases joined with their results.
 
     ``workers`` local processes (default: one per core; 1 runs in this process),
-    or the Dask cluster at ``scheduler``. Finished cases are read from and
-    written to ``cache_dir`` (default :func:`default_cache_dir`); the result has
-    a ``cached`` column saying which were reused.
+    or the Dask cluster at ``scheduler`` (reached within ``scheduler_timeout_s``).
+    Finished cases are read from and written to ``cache_dir`` (default
+    :func:`default_cache_dir`); the result has a ``cached`` column saying which
+    were reused, and ``attrs["n_failed"]`` counts the failed cases. Ctrl-C raises
+    :class:`SweepInterrupted` once the pending cases are cancelled.
     """
     if not isinstance(cases, pd.DataFrame) or cases.empty:
         raise ConfigError("cases", type(cases).__name__, "a non-empty pandas DataFrame, one row per case")
-    if workers is not None and not (isinstance(workers, int) and workers >= 1):
+    if workers is not None and not (isinstance(workers, int) and not isinstance(workers, bool) and workers >= 1):
         raise ConfigError("workers", workers, "an integer >= 1")
+    if not (isinstance(scheduler_timeout_s, (int, float)) and 0 < scheduler_timeout_s <= 3600):
+        raise ConfigError("scheduler_timeout_s", scheduler_timeout_s, "a number of seconds in (0, 3600]")
+    if scheduler is not None:
+        _check_scheduler_address(scheduler)
+    validate_cases(cases)
     cache = Path(cache_dir) if cache_dir is not None else default_cache_dir()
-    cache.mkdir(parents=True, exist_ok=True)
+    from .outputs import ensure_writable_dir
+
+    ensure_writable_dir("cache_dir", cache)
     rows = cases.to_dict(orient="records")
     specs = [case_spec(r) for r in rows]
     keys = [case_key(s) for s in specs]
@@ -253,10 +411,25 @@ def run_sweep(
     todo = []
     for i, key in enumerate(keys):
         path = cache / f"{key}.json"
-        if path.exists():
-            results[i] = dict(json.loads(path.read_text())["result"], cached=True)
+        stored = _load_stored(path) if path.exists() else None
+        if stored is not None:
+            results[i] = dict(stored, cached=True)
         else:
             todo.append(i)
+
+    client = None
+    if scheduler is not None and todo:
+        from dask.distributed import Client
+
+        try:
+            client = Client(scheduler, timeout=f"{scheduler_timeout_s}s")
+        except (OSError, TimeoutError) as exc:
+            raise ConfigError(
+                "scheduler",
+                scheduler,
+                f"a reachable Dask scheduler (none answered within {scheduler_timeout_s:g} s: {type(exc).__name__}; "
+                "start one with `dask scheduler` and `dask worker ADDRESS`)",
+            ) from None
 
     bar = None
     if progress and todo:
@@ -272,33 +445,69 @@ def run_sweep(
         if bar is not None:
             bar.update(1)
 
+    pool = None
+    futures: list = []
     try:
         if not todo:
             pass
-        elif scheduler is not None:
-            from dask.distributed import Client
+        elif client is not None:
             from dask.distributed import as_completed as dask_completed
 
-            with Client(scheduler) as client:
-                futures = client.map(run_case, [rows[i] for i in todo], pure=False)
-                index = {f.key: i for f, i in zip(futures, todo, strict=True)}
-                for fut in dask_completed(futures):
-                    finish(index[fut.key], fut.result())
+            futures = client.map(run_case, [rows[i] for i in todo], pure=False)
+            index = {f.key: i for f, i in zip(futures, todo, strict=True)}
+            for fut in dask_completed(futures):
+                finish(index[fut.key], fut.result())
         else:
             n = workers if workers is not None else (os.cpu_count() or 1)
             if n == 1 or len(todo) == 1:
                 for i in todo:
                     finish(i, run_case(rows[i]))
             else:
-                with ProcessPoolExecutor(max_workers=min(n, len(todo))) as pool:
-                    futures = {pool.submit(run_case, rows[i]): i for i in todo}
-                    for fut in as_completed(futures):
-                        finish(futures[fut], fut.result())
+                pool = ProcessPoolExecutor(max_workers=min(n, len(todo)), initializer=_worker_init)
+                pending = {pool.submit(run_case, rows[i]): i for i in todo}
+                for fut in as_completed(pending):
+                    finish(pending[fut], fut.result())
+    except KeyboardInterrupt:
+        if client is not None:
+            client.cancel(futures)
+        if pool is not None:
+            _kill_pool(pool)
+            pool = None
+        kept = sum(1 for r in results.values() if not r.get("error"))
+        raise SweepInterrupted(kept, len(rows), cache) from None
     finally:
+        if pool is not None:
+            pool.shutdown(wait=True)
+        if client is not None:
+            client.close()
         if bar is not None:
             bar.close()
     res = pd.DataFrame([results[i] for i in range(len(rows))])
-    return pd.concat([cases.reset_index(drop=True), res], axis=1)
+    out = pd.concat([cases.reset_index(drop=True), res], axis=1)
+    out.attrs["n_failed"] = int((res.error != "").sum())
+    return out
 
 
-__all__ = ["RESULT_METRICS", "case_key", "case_spec", "default_cache_dir", "run_case", "run_sweep"]
+def _kill_pool(pool: ProcessPoolExecutor) -> None:
+    """Stop a process pool now: cancel what is queued, kill the workers (a running case is lost, not stored)."""
+    processes = list(getattr(pool, "_processes", {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in processes:
+        try:
+            proc.kill()
+        except (OSError, AttributeError):
+            pass
+    for proc in processes:
+        proc.join(timeout=5)
+
+
+__all__ = [
+    "RESULT_METRICS",
+    "SweepInterrupted",
+    "case_key",
+    "case_spec",
+    "default_cache_dir",
+    "run_case",
+    "run_sweep",
+    "validate_cases",
+]

@@ -2,7 +2,7 @@
 
 import sys
 
-from arecibo_casadi.studies.modal import main
+from arecibo_casadi.studies import run_study
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_study("modal", sys.argv[1:]))

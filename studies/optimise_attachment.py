@@ -2,7 +2,7 @@
 
 import sys
 
-from arecibo_casadi.studies.optimise_attachment import main
+from arecibo_casadi.studies import run_study
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_study("optimise_attachment", sys.argv[1:]))

@@ -186,7 +186,7 @@ def test_save_and_plot(tmp_path, base_rk4):
     for p in paths:
         assert p.stat().st_size > 0
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert summary["config"]["name"] == "original" and "error_in_fp_m" in summary["indicators"]
+    assert summary["provenance"]["config"]["name"] == "original" and "error_in_fp_m" in summary["indicators"]
     import pandas as pd
 
     back = pd.read_parquet(tmp_path / "pq" / "timeseries.parquet")

@@ -1,24 +1,19 @@
 """Every study script runs in quick mode into a temporary folder."""
 
-import importlib.util
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
+from arecibo_casadi.studies import SWEEP_STUDIES, run_study
+
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _load(name):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "studies" / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 @pytest.mark.study
 def test_equilibrium_report_quick(tmp_path):
-    mod = _load("equilibrium_report")
-    assert mod.main(["--quick", "--out", str(tmp_path)]) == 0
+    assert run_study("equilibrium", ["--quick", "--out", str(tmp_path)]) == 0
     text = (tmp_path / "equilibrium.md").read_text()
     assert "Settle against the rootfinder" in text and "nan" not in text.split("| closed-form minus exact")[0]
     for f in ("k_eff.csv", "tension_vs_mass.csv", "settle.csv", "settle.png"):
@@ -27,8 +22,7 @@ def test_equilibrium_report_quick(tmp_path):
 
 @pytest.mark.study
 def test_modal_report_quick(tmp_path):
-    mod = _load("modal_report")
-    assert mod.main(["--quick", "--out", str(tmp_path)]) == 0
+    assert run_study("modal", ["--quick", "--out", str(tmp_path)]) == 0
     text = (tmp_path / "modal.md").read_text()
     assert "Lowest modes, `original`" in text and "nan" not in text
     for f in ("modes_original.csv", "modal_sweeps.png", "mode_shapes_original.png", "modal_discretisation.csv"):
@@ -37,8 +31,7 @@ def test_modal_report_quick(tmp_path):
 
 @pytest.mark.study
 def test_optimise_attachment_quick(tmp_path):
-    mod = _load("optimise_attachment")
-    assert mod.main(["--quick", "--out", str(tmp_path)]) == 0
+    assert run_study("optimise_attachment", ["--quick", "--out", str(tmp_path)]) == 0
     text = (tmp_path / "optimise_attachment.md").read_text()
     assert "Pareto front" in text and "nan" not in text
     for f in ("attachment_sweep.csv", "attachment_pareto.csv", "pareto_attachment.png", "attachment_validation.csv"):
@@ -59,10 +52,10 @@ def test_optimise_attachment_quick(tmp_path):
     ],
 )
 def test_chapter_studies_quick(tmp_path, name, files):
-    from arecibo_casadi.studies import study_main
-
-    args = ["--quick", "--out", str(tmp_path), "--cache-dir", str(tmp_path / "cache"), "--workers", "2"]
-    assert study_main(name)(args) == 0
+    args = ["--quick", "--out", str(tmp_path)]
+    if name in SWEEP_STUDIES:
+        args += ["--cache-dir", str(tmp_path / "cache"), "--workers", "2"]
+    assert run_study(name, args) == 0
     for f in files:
         assert (tmp_path / f).stat().st_size > 0
     text = (tmp_path / files[0]).read_text()
@@ -81,12 +74,21 @@ def test_study_list_and_unknown(capsys):
 
 @pytest.mark.study
 def test_integrators_study_quick(tmp_path):
-    from arecibo_casadi.studies import study_main
-
-    assert study_main("integrators")(["--quick", "--out", str(tmp_path)]) == 0
+    assert run_study("integrators", ["--quick", "--out", str(tmp_path)]) == 0
     text = (tmp_path / "integrators.md").read_text()
     assert "Recommendation" in text and "Stiffness explained" in text
     runs = __import__("pandas").read_csv(tmp_path / "integrators_runs.csv")
     assert {"rk4", "radau5", "cvodes-bdf", "scipy-radau"} <= set(runs.integrator)
     for f in ("work_precision_time.png", "work_precision_rhs.png", "integrators_stiffness.csv"):
         assert (tmp_path / f).stat().st_size > 0
+
+
+def test_thin_scripts_run_the_study_and_refuse_bad_options(tmp_path):
+    """The scripts in studies/ are `arecibo study NAME`: one-line error, exit 2, for an option it does not take."""
+    r = subprocess.run(
+        [sys.executable, str(ROOT / "studies" / "modal_report.py"), "--workers", "2", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 2 and "unrecognized arguments: --workers" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1

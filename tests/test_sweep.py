@@ -8,7 +8,15 @@ import pandas as pd
 import pytest
 
 from arecibo_casadi.errors import ConfigError
-from arecibo_casadi.sweep import case_key, case_spec, run_case, run_sweep
+from arecibo_casadi.sweep import (
+    SweepInterrupted,
+    case_key,
+    case_spec,
+    preset_where_missing,
+    run_case,
+    run_sweep,
+    validate_cases,
+)
 
 
 def _cases():
@@ -16,7 +24,7 @@ def _cases():
         {
             "label": ["calm", "breeze", "heavy"],
             "wind_speed_m_s": [0.0, 5.0, 10.0],
-            "platform.mass_kg": [None, None, 8.0e5],
+            "platform.mass_kg": pd.Series([None, None, 8.0e5], dtype=object),  # None: the preset's value
             "duration_s": 2.0,
         }
     )
@@ -42,12 +50,22 @@ def test_interrupted_sweep_resumes(tmp_path):
     assert list(res.cached) == [True, False, False]
 
 
-def test_failing_case_is_recorded_not_raised(tmp_path):
-    cases = pd.DataFrame({"platform.attach_radius_m": [38.01, 500.0], "wind_speed_m_s": 5.0, "dynamic": False})
+def test_failing_case_is_recorded_counted_and_not_stored(tmp_path):
+    """A case that fails while running (here: an output step that does not divide its duration) is recorded with
+    its error, counted in attrs["n_failed"], not stored, and does not stop the sweep."""
+    cases = pd.DataFrame({"wind_speed_m_s": 5.0, "duration_s": [2.0, 2.05], "output_step_s": 0.1})
     res = run_sweep(cases, workers=1, cache_dir=tmp_path, progress=False)
     assert res.error.iloc[0] == ""
-    assert "attach_radius_m" in res.error.iloc[1]
+    assert "output_step_s" in res.error.iloc[1]
+    assert res.attrs["n_failed"] == 1
     assert len(list(tmp_path.glob("*.json"))) == 1  # failures are retried, not stored
+
+
+def test_an_invalid_configuration_is_refused_before_any_case_runs(tmp_path):
+    cases = pd.DataFrame({"platform.attach_radius_m": [38.01, 500.0], "wind_speed_m_s": 5.0, "dynamic": False})
+    with pytest.raises(ConfigError, match="row 1: platform.attach_radius_m"):
+        run_sweep(cases, workers=1, cache_dir=tmp_path, progress=False)
+    assert not list(tmp_path.glob("*.json"))
 
 
 def test_case_identity():
@@ -82,3 +100,161 @@ def test_dask_local_cluster_gives_the_same_results(tmp_path):
         res = run_sweep(_cases(), scheduler=cluster.scheduler_address, cache_dir=tmp_path / "dask", progress=False)
     assert (res.error == "").all()
     pd.testing.assert_series_equal(res.error_in_fp_m_avg, local.error_in_fp_m_avg, rtol=1e-12)
+
+
+def test_unknown_column_is_an_error_with_the_closest_names(tmp_path):
+    with pytest.raises(ConfigError, match="wind_sped_m_s.*did you mean wind_speed_m_s"):
+        run_sweep(pd.DataFrame({"wind_sped_m_s": [10.0]}), workers=1, cache_dir=tmp_path, progress=False)
+    with pytest.raises(ConfigError, match="platform.mas_kg.*did you mean platform.mass_kg"):
+        validate_cases(pd.DataFrame({"platform.mas_kg": [1.0]}))
+    validate_cases(pd.DataFrame({"label": ["a"], "meta.author": ["me"], "wind_speed_m_s": [1.0]}))
+
+
+def test_nan_override_and_fractional_count_are_errors():
+    with pytest.raises(ConfigError, match="row 1 column 'platform.mass_kg'.*NaN"):
+        validate_cases(pd.DataFrame({"platform.mass_kg": [6e5, math.nan]}))
+    with pytest.raises(ConfigError, match="n_elements.*whole number"):
+        validate_cases(pd.DataFrame({"n_elements": [5.5]}))
+    with pytest.raises(ConfigError, match="cables.n_per_tower.*whole number"):
+        validate_cases(pd.DataFrame({"cables.n_per_tower": [4.2]}))
+    # the explicit forms pass: whole floats, None for the preset, NaN in a run column (its default)
+    validate_cases(pd.DataFrame({"n_elements": [6.0], "turbulence_intensity": [math.nan]}))
+    validate_cases(preset_where_missing(pd.DataFrame([{"platform.mass_kg": 6e5}, {"wind_speed_m_s": 1.0}])))
+
+
+def test_corrupt_store_file_is_reported_by_name_and_recomputed(tmp_path, capsys):
+    cases = pd.DataFrame({"wind_speed_m_s": [5.0, 6.0], "dynamic": False})
+    first = run_sweep(cases, workers=1, cache_dir=tmp_path, progress=False)
+    files = sorted(tmp_path.glob("*.json"))
+    files[0].write_text("")  # empty
+    files[1].write_text('{"spec": {}, "res')  # truncated
+    capsys.readouterr()
+    again = run_sweep(cases, workers=1, cache_dir=tmp_path, progress=False)
+    err = capsys.readouterr().err
+    assert files[0].name in err and files[1].name in err and "recomputing" in err
+    assert not again.cached.any() and (again.error == "").all()
+    pd.testing.assert_series_equal(again.static_error_in_fp_m, first.static_error_in_fp_m)
+
+
+def test_ctrl_c_in_process_keeps_finished_cases(tmp_path, monkeypatch):
+    """Ctrl-C during the second case (workers=1): SweepInterrupted says how many cases were kept, and a rerun
+    resumes from them."""
+    import arecibo_casadi.sweep as sweep
+
+    real = sweep.run_case
+    calls = []
+
+    def interrupted_on_second(row):
+        calls.append(row)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(row)
+
+    monkeypatch.setattr(sweep, "run_case", interrupted_on_second)
+    cases = pd.DataFrame({"wind_speed_m_s": [5.0, 6.0, 7.0], "dynamic": False})
+    with pytest.raises(SweepInterrupted, match=r"kept 1 of 3 cases in .*; rerun to resume") as info:
+        run_sweep(cases, workers=1, cache_dir=tmp_path, progress=False)
+    assert info.value.kept == 1 and info.value.total == 3
+    monkeypatch.setattr(sweep, "run_case", real)
+    res = run_sweep(cases, workers=1, cache_dir=tmp_path, progress=False)
+    assert list(res.cached) == [True, False, False]
+
+
+def test_unreachable_or_malformed_scheduler_is_one_error_within_the_timeout(tmp_path):
+    import time
+
+    pytest.importorskip("distributed")
+    cases = pd.DataFrame({"wind_speed_m_s": [5.0], "dynamic": False})
+    with pytest.raises(ConfigError, match="scheduler.*such as tcp://"):
+        run_sweep(cases, scheduler="localhost:8786", cache_dir=tmp_path, progress=False)
+    t0 = time.perf_counter()
+    with pytest.raises(ConfigError, match="none answered within 2 s"):
+        run_sweep(cases, scheduler="tcp://127.0.0.1:9", scheduler_timeout_s=2, cache_dir=tmp_path, progress=False)
+    assert time.perf_counter() - t0 < 15
+
+
+SWEEP_SCRIPT = """
+import sys, pandas as pd
+from arecibo_casadi.sweep import run_sweep, SweepInterrupted
+cases = pd.DataFrame({"wind_speed_m_s": [10.0] * 8, "seed": list(range(8)), "turbulence_intensity": 0.15,
+                      "n_elements": 10, "duration_s": 70.0})
+try:
+    run_sweep(cases, workers=2, cache_dir=sys.argv[1], progress=False)
+except SweepInterrupted as exc:
+    print(exc, file=sys.stderr)
+    sys.exit(130)
+"""
+
+
+def _start_sweep(tmp_path):
+    import subprocess
+    import sys
+
+    return subprocess.Popen(
+        [sys.executable, "-c", SWEEP_SCRIPT, str(tmp_path)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,  # a process group of its own, as a terminal's foreground job
+    )
+
+
+def _children(pid: int) -> list[int]:
+    import subprocess
+
+    r = subprocess.run(["pgrep", "-P", str(pid)], capture_output=True, text=True)
+    return [int(x) for x in r.stdout.split()]
+
+
+def _wait_for(predicate, timeout_s: float) -> bool:
+    import time
+
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        if predicate():
+            return True
+        time.sleep(0.1)
+    return False
+
+
+@pytest.mark.slow
+def test_ctrl_c_on_a_process_sweep_cancels_at_once_and_kills_its_workers(tmp_path):
+    """Ctrl-C to the sweep's process group (what a terminal sends) once the first case is stored: exit 130 within a
+    few seconds, the kept cases named, no worker left."""
+    import os
+    import signal
+    import time
+
+    proc = _start_sweep(tmp_path)
+    try:
+        assert _wait_for(lambda: list(tmp_path.glob("*.json")), 120), "no case finished"
+        workers = _children(proc.pid)
+        t0 = time.monotonic()
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=20)
+        assert time.monotonic() - t0 < 10
+        assert proc.returncode == 130, err
+        assert "rerun to resume" in err and "of 8 cases" in err and "Traceback" not in err
+        assert _wait_for(lambda: not any(os.path.exists(f"/proc/{w}") for w in workers), 10)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
+
+
+@pytest.mark.slow
+def test_sigkill_of_the_parent_leaves_no_worker(tmp_path):
+    import os
+    import signal
+
+    proc = _start_sweep(tmp_path)
+    try:
+        assert _wait_for(lambda: len(_children(proc.pid)) >= 2, 60), "workers did not start"
+        workers = _children(proc.pid)
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.communicate(timeout=10)
+        assert _wait_for(lambda: not any(os.path.exists(f"/proc/{w}") for w in workers), 10), workers
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()

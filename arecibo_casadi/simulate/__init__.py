@@ -13,7 +13,6 @@ statistics and the wall time. A failed run raises
 
 from __future__ import annotations
 
-import json
 import math
 import sys
 import time
@@ -26,11 +25,13 @@ import pandas as pd
 from ..config import AreciboConfig
 from ..equilibrium import Equilibrium, solve_equilibrium
 from ..errors import ConfigError, IntegrationError
+from ..interrupt import Interrupted, sigint_guard, was_interrupt
 from ..metrics import INDICATOR_METRICS, indicators, time_series
 from ..model.assemble import structure_of
 from ..model.parameters import parameter_vector
 from ..model.state import StateLayout
 from ..model.wind import CALM, Ramp, SteadyWind, WindField
+from ..provenance import dumps, provenance
 from .integrators import INTEGRATORS, ChunkStats, SolverOptions, get_backend, make_runner
 from .problem import ProblemShape, build_problem
 
@@ -85,7 +86,24 @@ class Simulation:
             "integrator": self.integrator,
             "indicators": self.indicator_dict(),
             "solver": dict(self.stats),
+            "warnings": self.warnings,
+            "provenance": provenance(
+                self.config,
+                integrator=self.integrator,
+                options=asdict(self.options),
+                duration_s=self.duration_s,
+                output_step_s=self.output_step_s,
+            ),
         }
+
+    @property
+    def warnings(self) -> list[str]:
+        """A real cable above its breaking strength at any output time (the peak of the first element)."""
+        from ..checks import cable_warnings
+
+        share = self.config.cables.single_cable_area_share
+        peaks = [self.frame[f"first_element_tension_t{c}_N"].max() * share for c in (1, 2, 3)]
+        return cable_warnings(peaks, self.config.cables.breaking_strength_n, when=" at its peak")
 
     def save(self, out_dir: str | Path, fmt: str = "csv") -> list[Path]:
         """Write the time series (``timeseries.csv`` or ``.parquet``), ``indicators.csv`` and ``summary.json``
@@ -108,9 +126,7 @@ class Simulation:
         paths.append(out / "indicators.csv")
         self.indicators.to_csv(paths[-1], index_label="metric")
         paths.append(out / "summary.json")
-        summary = self.summary()
-        summary["config"] = json.loads(self.config.to_json())
-        paths[-1].write_text(json.dumps(summary, indent=2))
+        paths[-1].write_text(dumps(self.summary(), indent=2))
         return paths
 
     def plot(self, out_dir: str | Path) -> list[Path]:
@@ -222,30 +238,36 @@ def simulate(
     done = 0
     t_wall = time.perf_counter()
     try:
-        for size in sizes:
-            t_offset = done * output_step_s
-            try:
-                Z, st = runners[size](z, problem.with_offset(P, t_offset))
-            except IntegrationError:
-                raise
-            except RuntimeError as exc:
-                raise IntegrationError(
-                    f"{integrator} failed", time_reached_s=t_offset, detail=_solver_message(exc)
-                ) from exc
-            bad = ~np.all(np.isfinite(Z) & (np.abs(Z) < BLOW_UP_LIMIT), axis=0)
-            if np.any(bad):
-                first = int(np.argmax(bad))
-                raise IntegrationError(
-                    f"{integrator} diverged (non-finite or |state| > {BLOW_UP_LIMIT:g})",
-                    time_reached_s=t_offset + first * output_step_s,
-                    detail="a fixed step above the stability limit?" if not backend.adaptive else "",
-                )
-            stats.add(st)
-            blocks.append(Z)
-            z = Z[:, -1]
-            done += size
-            if bar is not None:
-                bar.update(size)
+        with sigint_guard():
+            for size in sizes:
+                t_offset = done * output_step_s
+                try:
+                    Z, st = runners[size](z, problem.with_offset(P, t_offset))
+                except BaseException as exc:
+                    # Ctrl-C may reach us as KeyboardInterrupt, or as the solver failure CasADi made of it
+                    if was_interrupt(exc):
+                        raise Interrupted(f"{integrator} run", time_reached_s=t_offset) from None
+                    if isinstance(exc, IntegrationError):
+                        raise
+                    if isinstance(exc, RuntimeError):
+                        raise IntegrationError(
+                            f"{integrator} failed", time_reached_s=t_offset, detail=_solver_message(exc)
+                        ) from exc
+                    raise
+                bad = ~np.all(np.isfinite(Z) & (np.abs(Z) < BLOW_UP_LIMIT), axis=0)
+                if np.any(bad):
+                    first = int(np.argmax(bad))
+                    raise IntegrationError(
+                        f"{integrator} diverged (non-finite or |state| > {BLOW_UP_LIMIT:g})",
+                        time_reached_s=t_offset + first * output_step_s,
+                        detail="a fixed step above the stability limit?" if not backend.adaptive else "",
+                    )
+                stats.add(st)
+                blocks.append(Z)
+                z = Z[:, -1]
+                done += size
+                if bar is not None:
+                    bar.update(size)
     finally:
         if bar is not None:
             bar.close()

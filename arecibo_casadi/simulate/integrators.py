@@ -36,6 +36,7 @@ import scipy.integrate
 import scipy.sparse
 
 from ..errors import ConfigError, IntegrationError
+from ..jit import jit_options
 from .problem import Problem, ProblemShape, build_problem
 
 #: RK4's stability boundary on the imaginary axis, |h lambda| <= 2 sqrt(2)
@@ -246,7 +247,7 @@ def _rk4_chunk(shape: ProblemShape, h: float, k: int, n: int, jit: bool) -> ca.F
     k2 = f(z + 0.5 * h * k1, t + 0.5 * h, P)
     k3 = f(z + 0.5 * h * k2, t + 0.5 * h, P)
     k4 = f(z + h * k3, t + h, P)
-    opts = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"]}} if jit else {}
+    opts = jit_options("-O2") if jit else {}
     step = ca.Function(
         "rk4_step", [ca.vertcat(z, t), P], [ca.vertcat(z + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4), t + h)], opts
     )

@@ -1,11 +1,17 @@
-"""Scripted studies: each writes CSV tables, PNG figures and a markdown report under ``docs/results/``.
+"""Scripted studies: each writes CSV tables, PNG figures and a markdown report into its output folder.
 
-``arecibo study list`` names them; ``arecibo study NAME [--quick] [--out DIR]
-[--workers N] [--scheduler ADDRESS]`` runs one; ``arecibo study all`` runs the
-chapter 6 and 7 matrix and the reports. The thin scripts in ``studies/`` call
-the same ``main`` functions. Reports go to ``docs/results`` under the current
-directory unless ``--out`` says otherwise (run from the repository root to
-regenerate the committed reports).
+``arecibo study list`` names them; ``arecibo study NAME --help`` shows a
+study's options; ``arecibo study NAME [--quick] [--out DIR]`` runs one (the
+sweep studies also take ``--workers``, ``--scheduler``, ``--cache-dir`` and
+``--keep-going``); ``arecibo study all`` runs the chapter 6 and 7 matrix. The
+thin scripts in ``studies/`` call the same ``main`` functions through
+:func:`run_study`.
+
+A study writes into ``arecibo-results/NAME`` under the current directory unless
+``--out`` says otherwise; the committed reports are regenerated only by an
+explicit ``--out docs/results`` from the repository root. The folder is checked
+before anything runs, and the files of the study's previous run there that this
+run did not write are removed (:class:`~arecibo_casadi.outputs.ReportFolder`).
 """
 
 from __future__ import annotations
@@ -14,7 +20,10 @@ import argparse
 import importlib
 from pathlib import Path
 
-DEFAULT_OUT = Path("docs") / "results"
+#: where `arecibo study NAME` writes unless --out says otherwise: DEFAULT_OUT / NAME
+DEFAULT_OUT = Path("arecibo-results")
+#: the committed reports (regenerate with --out docs/results from the repository root)
+COMMITTED_OUT = Path("docs") / "results"
 
 #: name -> (module, description); the chapter 6 and 7 studies run on the sweep engine
 STUDIES = {
@@ -34,12 +43,50 @@ STUDIES = {
 ALL = ("settle", "wind_speed", "wind_direction", "turbulence", "upgraded", "cases", "sensitivity")
 
 
-def common_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="report folder (default docs/results)")
+#: the studies that run on the sweep engine (and so take --workers, --scheduler, --cache-dir, --keep-going)
+SWEEP_STUDIES = ("wind_speed", "wind_direction", "turbulence", "upgraded", "sensitivity")
+
+
+#: the program name study parsers show (set by :func:`run_study` to "arecibo study NAME")
+_PROG = ["arecibo study"]
+
+
+class StudyParser(argparse.ArgumentParser):
+    """A study's option parser: named ``arecibo study NAME``, one-line errors, exit 2."""
+
+    def __init__(self, description: str | None = None, **kwargs):
+        kwargs.setdefault("formatter_class", argparse.RawDescriptionHelpFormatter)
+        super().__init__(prog=_PROG[0], description=description, **kwargs)
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def common_arguments(parser: argparse.ArgumentParser, *, sweep: bool = True) -> None:
+    """The options every study takes (and, with ``sweep``, those of the sweep engine)."""
+    name = _PROG[0].split()[-1]
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=DEFAULT_OUT / name,
+        metavar="DIR",
+        help=f"report folder (default {DEFAULT_OUT / name}; the committed reports: docs/results)",
+    )
     parser.add_argument("--quick", action="store_true", help="a reduced matrix (what the test suite runs)")
-    parser.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
-    parser.add_argument("--scheduler", metavar="ADDRESS", help="a Dask distributed scheduler, e.g. tcp://host:8786")
-    parser.add_argument("--cache-dir", type=Path, help="finished-case store (default ~/.cache/arecibo_casadi/cases)")
+    if sweep:
+        parser.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
+        parser.add_argument(
+            "--scheduler", metavar="ADDRESS", help="a running Dask scheduler, e.g. tcp://127.0.0.1:8786"
+        )
+        parser.add_argument(
+            "--scheduler-timeout", type=float, default=10.0, metavar="S", help="wait for the scheduler (default 10)"
+        )
+        parser.add_argument(
+            "--cache-dir", type=Path, help="finished-case store (default ~/.cache/arecibo_casadi/cases)"
+        )
+        parser.add_argument(
+            "--keep-going", action="store_true", help="exit 0 even when some cases failed (they are in the report)"
+        )
 
 
 def study_main(name: str):
@@ -47,3 +94,34 @@ def study_main(name: str):
     module, _ = STUDIES[name]
     mod = importlib.import_module(f"{__name__}.{module}")
     return getattr(mod, f"main_{name}", None) or mod.main
+
+
+def _out_argument(argv: list[str]) -> str | None:
+    pre = argparse.ArgumentParser(add_help=False)
+    pre.add_argument("--out")
+    known, _ = pre.parse_known_args(argv)
+    return known.out
+
+
+def run_study(name: str, argv: list[str] | None = None) -> int:
+    """Run study ``name`` with its options ``argv``: the output folder is checked first, stale files of its
+    previous run there are removed afterwards, and what it wrote is listed (see the module docstring)."""
+    import shlex
+
+    from ..errors import ConfigError
+    from ..outputs import ReportFolder, ensure_writable_dir
+
+    if name not in STUDIES:
+        raise ConfigError("study", name, "one of list, all, " + ", ".join(STUDIES))
+    argv = list(argv or [])
+    _PROG[0] = f"arecibo study {name}"
+    if any(a in ("-h", "--help") for a in argv):
+        return study_main(name)(argv + ["--out", "."])
+    out = _out_argument(argv)
+    if out is None:
+        out = str(DEFAULT_OUT / name)
+        argv += ["--out", out]
+    folder = ensure_writable_dir("--out", out)
+    with ReportFolder(folder, name, "arecibo study " + shlex.join([name, *argv])):
+        code = study_main(name)(argv)
+    return code

@@ -8,7 +8,7 @@ both, and their difference, beside what the thesis says.
 
 from __future__ import annotations
 
-import argparse
+import sys
 import time
 
 import matplotlib
@@ -20,7 +20,7 @@ import pandas as pd  # noqa: E402
 
 from ..report import markdown_table  # noqa: E402
 from ..sweep import run_sweep  # noqa: E402
-from . import common_arguments  # noqa: E402
+from . import StudyParser, common_arguments  # noqa: E402
 
 #: table 6.2 (test 19 has no speed in the text and is left out)
 TABLE_6_2_SPEEDS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 14, 15, 20, 25, 30)
@@ -33,30 +33,49 @@ TURBULENCE_INTENSITY = 0.15
 TURBULENCE_HARMONICS = {"n_harmonics": 100, "max_frequency_hz": 1.0}
 
 
-def _parse(argv, doc):
-    ap = argparse.ArgumentParser(description=doc)
-    common_arguments(ap)
+def _parse(argv, doc, sweep: bool):
+    ap = StudyParser(description=doc)
+    common_arguments(ap, sweep=sweep)
     return ap.parse_args(argv)
 
 
-def _start(argv, doc):
-    """(args, output folder, start time) of a study run."""
-    args = _parse(argv, doc)
+def _start(argv, doc, *, sweep: bool = True):
+    """(args, output folder, start time) of a study run; ``sweep``: it runs on the sweep engine."""
+    args = _parse(argv, doc, sweep)
     args.out.mkdir(parents=True, exist_ok=True)
+    args.n_failed = 0
     return args, args.out, time.perf_counter()
 
 
-def _finish(out, filename: str, md: list[str]) -> int:
+#: exit code of a study some of whose cases failed (without --keep-going); see `arecibo --help`
+EXIT_CASES_FAILED = 7
+
+
+def _finish(out, filename: str, md: list[str], args=None) -> int:
     (out / filename).write_text("\n".join(md))
     print(f"wrote {out / filename}")
+    if args is not None and getattr(args, "n_failed", 0) and not getattr(args, "keep_going", False):
+        return EXIT_CASES_FAILED
     return 0
 
 
 def _sweep(args, cases: pd.DataFrame, name: str) -> pd.DataFrame:
-    res = run_sweep(cases, workers=args.workers, scheduler=args.scheduler, cache_dir=args.cache_dir, description=name)
+    res = run_sweep(
+        cases,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        scheduler_timeout_s=args.scheduler_timeout,
+        cache_dir=args.cache_dir,
+        description=name,
+    )
     failed = res[res.error != ""]
+    args.n_failed += len(failed)
     if len(failed):
-        print(f"{name}: {len(failed)} case(s) failed; first: {failed.error.iloc[0]}")
+        print(
+            f"{name}: {len(failed)} of {len(res)} case(s) failed (first: {failed.error.iloc[0]}); "
+            + ("--keep-going: the report shows them" if args.keep_going else f"exit {EXIT_CASES_FAILED}"),
+            file=sys.stderr,
+        )
     return res
 
 
@@ -117,7 +136,7 @@ def main_settle(argv=None) -> int:
     from .. import original, solve_equilibrium
     from ..settle import settle
 
-    args, out, t0 = _start(argv, main_settle.__doc__)
+    args, out, t0 = _start(argv, main_settle.__doc__, sweep=False)
     config = original()
     solve_equilibrium(config)  # the first call builds the graph; the table reports a solve
     eq = solve_equilibrium(config)
@@ -264,7 +283,7 @@ def main_wind_speed(argv=None) -> int:
         f"Run time: {time.perf_counter() - t0:.1f} s ({int(res.cached.sum())} of {len(res)} cases from the cache).",
         "",
     ]
-    return _finish(out, "wind_speed.md", md)
+    return _finish(out, "wind_speed.md", md, args)
 
 
 # --------------------------------------------------------------------------- 6.7.2 direction
@@ -315,7 +334,7 @@ def main_wind_direction(argv=None) -> int:
         f"Run time: {time.perf_counter() - t0:.1f} s.",
         "",
     ]
-    return _finish(out, "wind_direction.md", md)
+    return _finish(out, "wind_direction.md", md, args)
 
 
 # --------------------------------------------------------------------------- 6.7.3 turbulence
@@ -409,7 +428,7 @@ def main_turbulence(argv=None) -> int:
         f"Run time: {time.perf_counter() - t0:.1f} s.",
         "",
     ]
-    return _finish(out, "turbulence.md", md)
+    return _finish(out, "turbulence.md", md, args)
 
 
 # --------------------------------------------------------------------------- 6.8 upgraded
@@ -468,7 +487,7 @@ def main_upgraded(argv=None) -> int:
         f"Run time: {time.perf_counter() - t0:.1f} s.",
         "",
     ]
-    return _finish(out, "upgraded.md", md)
+    return _finish(out, "upgraded.md", md, args)
 
 
 # --------------------------------------------------------------------------- 6.9 cases A and B
@@ -480,7 +499,7 @@ def main_cases(argv=None) -> int:
     from ..model.wind import Ramp, Turbulence, WindField
     from ..simulate import simulate
 
-    args, out, t0 = _start(argv, main_cases.__doc__)
+    args, out, t0 = _start(argv, main_cases.__doc__, sweep=False)
     config = original()
     eq = solve_equilibrium(config)
     duration = 20.0 if args.quick else 70.0

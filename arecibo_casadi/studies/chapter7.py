@@ -13,6 +13,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from ..report import markdown_table  # noqa: E402
+from ..sweep import preset_where_missing  # noqa: E402
 from .chapter6 import _finish, _header, _start, _sweep  # noqa: E402
 
 #: (variable, column, values, tests) of table 7.1; 10 m/s toward 0 deg unless the variable is the speed
@@ -64,7 +65,7 @@ def cases_sensitivity(quick: bool = False) -> pd.DataFrame:
     for k, s in enumerate(speeds):
         rows.append({"test": 73 + k, "variable": "Using Plasma Rope", "preset": "plasma_rope", "wind_speed_m_s": s})
         rows.append({"test": None, "variable": "Plasma baseline (original)", "preset": "original", "wind_speed_m_s": s})
-    return pd.DataFrame(rows)
+    return preset_where_missing(pd.DataFrame(rows))
 
 
 def _figures(res: pd.DataFrame) -> pd.DataFrame:
@@ -197,7 +198,7 @@ def main(argv=None) -> int:
         f"Run time: {time.perf_counter() - t0:.1f} s ({int(res.cached.sum())} of {len(res)} cases from the cache).",
         "",
     ]
-    return _finish(out, "sensitivity.md", md)
+    return _finish(out, "sensitivity.md", md, args)
 
 
 main_sensitivity = main

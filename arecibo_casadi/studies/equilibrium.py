@@ -10,11 +10,9 @@ few minutes of wall time) and is what the test suite runs.
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 import time
-from pathlib import Path
 
 import matplotlib
 
@@ -27,13 +25,12 @@ from arecibo_casadi import SteadyWind, original, plasma_rope, solve_equilibrium,
 from arecibo_casadi.geometry import derive, tower_stiffness  # noqa: E402
 from arecibo_casadi.report import markdown_table as _md_table  # noqa: E402
 from arecibo_casadi.settle import settle  # noqa: E402
-from arecibo_casadi.studies import DEFAULT_OUT  # noqa: E402
+from arecibo_casadi.studies import StudyParser, common_arguments  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--out", type=Path, default=DEFAULT_OUT)
-    ap.add_argument("--quick", action="store_true", help="short undamped settle (60 s instead of 1500 s)")
+    ap = StudyParser(description=__doc__)
+    common_arguments(ap, sweep=False)
     args = ap.parse_args(argv)
     out = args.out
     out.mkdir(parents=True, exist_ok=True)

@@ -18,7 +18,6 @@ through MX calls, just-in-time compiled C). It ends with a recommendation table.
 
 from __future__ import annotations
 
-import argparse
 import math
 import time
 
@@ -31,9 +30,10 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from ..errors import IntegrationError  # noqa: E402
+from ..jit import jit_options  # noqa: E402
 from ..report import markdown_table  # noqa: E402
 from ..simulate.integrators import RK4_IMAG_LIMIT  # noqa: E402
-from . import common_arguments  # noqa: E402
+from . import StudyParser, common_arguments  # noqa: E402
 
 POSITION = ["cm_x_m", "cm_y_m", "cm_z_m"]
 
@@ -225,7 +225,7 @@ def evaluation_cost(ns) -> pd.DataFrame:
             "rhs_jit",
             [xs, ws, ps],
             [system.rhs(xs, ws, ps)],
-            {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"]}},
+            jit_options("-O1"),
         )
         jit(x0, w, p)
         compile_s = time.perf_counter() - t0
@@ -284,8 +284,8 @@ def _best(df: pd.DataFrame, case: str, n: int, target: float = 1e-6):
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    common_arguments(ap)
+    ap = StudyParser(description=__doc__)
+    common_arguments(ap, sweep=False)
     args = ap.parse_args(argv)
     out = args.out
     out.mkdir(parents=True, exist_ok=True)

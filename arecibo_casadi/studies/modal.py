@@ -12,11 +12,9 @@ the highest frequency, the stiffness ratio and the RK4 step limit they imply.
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 import time
-from pathlib import Path
 
 import matplotlib
 
@@ -29,7 +27,7 @@ from arecibo_casadi.modal import modal_analysis  # noqa: E402
 from arecibo_casadi.plotting import plot_mode_shapes  # noqa: E402
 from arecibo_casadi.report import markdown_table  # noqa: E402
 from arecibo_casadi.simulate.integrators import RK4_IMAG_LIMIT  # noqa: E402
-from arecibo_casadi.studies import DEFAULT_OUT  # noqa: E402
+from arecibo_casadi.studies import StudyParser, common_arguments  # noqa: E402
 
 TABLE_COLUMNS = [
     "mode",
@@ -68,9 +66,8 @@ def sweep(base, key: str, values, label: str) -> pd.DataFrame:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--out", type=Path, default=DEFAULT_OUT)
-    ap.add_argument("--quick", action="store_true", help="fewer sweep points, discretisation up to 10 elements")
+    ap = StudyParser(description=__doc__)
+    common_arguments(ap, sweep=False)
     args = ap.parse_args(argv)
     out = args.out
     out.mkdir(parents=True, exist_ok=True)

@@ -21,10 +21,8 @@ Writes ``docs/results/optimise_attachment.md`` (or ``--out DIR``), CSV tables an
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
-from pathlib import Path
 
 import matplotlib
 
@@ -43,15 +41,14 @@ from arecibo_casadi.optimise import (  # noqa: E402
 )
 from arecibo_casadi.report import markdown_table  # noqa: E402
 from arecibo_casadi.simulate import simulate  # noqa: E402
-from arecibo_casadi.studies import DEFAULT_OUT  # noqa: E402
+from arecibo_casadi.studies import StudyParser, common_arguments  # noqa: E402
 
 THESIS_RADII = (20.0, 30.0, 38.01, 50.0)
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--out", type=Path, default=DEFAULT_OUT)
-    ap.add_argument("--quick", action="store_true", help="coarse sweep, 6 front points, 10 s validation runs")
+    ap = StudyParser(description=__doc__)
+    common_arguments(ap, sweep=False)
     args = ap.parse_args(argv)
     out = args.out
     out.mkdir(parents=True, exist_ok=True)

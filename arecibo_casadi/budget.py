@@ -1,0 +1,125 @@
+"""Rough cost of a run, estimated before it starts, and the limits above which the CLI asks for ``--force``.
+
+The estimates are orders of magnitude, calibrated on this project's 2-core
+reference machine (docs/results/benchmark_simulate.md, issue 15's table, and
+``arecibo modal`` timed at 40 and 80 elements); they are meant to catch a
+``--duration 1e9`` or an ``--output-step 1e-6``, not to predict a run to the
+second. Limits (documented in the README and ``arecibo --help``):
+
+* :data:`MAX_SAMPLES` output samples of a time run,
+* :data:`MAX_MEMORY_BYTES` of arrays held at once,
+* :data:`MAX_TIME_S` of estimated wall time.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .errors import ConfigError
+
+MAX_SAMPLES = 2_000_000
+MAX_MEMORY_BYTES = 4 * 1024**3
+MAX_TIME_S = 180.0
+
+#: wall seconds per simulated second at 5 elements per cable, and the exponent of (N / 5), per integrator
+#: (fits to the 5- and 40-element base case, 10 m/s, one process)
+_SIM_COST = {
+    "rk4": (3.3e-3, 1.8),
+    "radau5": (5.7e-3, 0.6),
+    "cvodes-bdf": (7.0e-3, 1.7),
+    "cvodes-adams": (7.0e-3, 1.7),
+    "idas": (1.5e-2, 1.7),
+    "collocation": (0.46, 1.0),
+    "scipy-radau": (3.4e-2, 0.8),
+    "scipy-bdf": (3.4e-2, 0.8),
+    "scipy-lsoda": (3.4e-2, 1.7),
+    "scipy-rk45": (0.1, 2.0),
+    "scipy-dop853": (0.1, 2.0),
+}
+#: settle (CVODES BDF, order 2) with the thesis's light damping: about 2 minutes for 1500 s at 5 elements
+_SETTLE_COST = (0.1, 1.7)
+#: `arecibo modal` as a whole (graph, Jacobian, dense eigen-solve, energy table): seconds per n^3 of the states,
+#: fitted to 2.9 s at 40, 8.1 s at 80 and 213 s at 200 elements per cable (1.1 GB), plus a second of start-up
+_MODAL_S_PER_N3 = 5.0e-9
+
+
+def n_states(n_elements: int) -> int:
+    """Length of x = [q; v]: 3 cables of N - 1 nodes (xyz) plus the platform's 6 coordinates, twice."""
+    return 2 * (9 * (n_elements - 1) + 6)
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """What a run will hold and roughly take."""
+
+    what: str
+    samples: int
+    memory_bytes: float
+    time_s: float
+
+    def describe(self) -> str:
+        unit = "states" if self.what == "modal" else "samples"
+        return (
+            f"{self.what}: about {self.samples:.3g} {unit}, {self.memory_bytes / 1024**2:.3g} MiB, "
+            f"{_duration(self.time_s)}"
+        )
+
+    def over(self) -> list[str]:
+        out = []
+        if self.samples > MAX_SAMPLES:
+            out.append(f"{self.samples:.3g} samples > {MAX_SAMPLES:.3g}")
+        if self.memory_bytes > MAX_MEMORY_BYTES:
+            out.append(f"{self.memory_bytes / 1024**3:.3g} GiB > {MAX_MEMORY_BYTES / 1024**3:g} GiB")
+        if self.time_s > MAX_TIME_S:
+            out.append(f"about {_duration(self.time_s)} > {_duration(MAX_TIME_S)}")
+        return out
+
+
+def _duration(seconds: float) -> str:
+    if not math.isfinite(seconds):
+        return "forever"
+    if seconds < 120:
+        return f"{seconds:.2g} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.3g} min"
+    if seconds < 86400 * 365:
+        return f"{seconds / 3600:.3g} h"
+    return f"{seconds / (86400 * 365):.3g} years"
+
+
+def simulation(n_elements: int, duration_s: float, output_step_s: float, integrator: str, turbulent: bool) -> Estimate:
+    samples = int(min(duration_s / output_step_s, 1e18)) + 1
+    nx = n_states(n_elements)
+    # states (nx per sample), their mapped outputs and the frame (about 60 columns), a few copies at once
+    memory = samples * (nx + 60) * 8.0 * 3
+    a, p = _SIM_COST.get(integrator, _SIM_COST["cvodes-bdf"])
+    time_s = duration_s * a * (n_elements / 5.0) ** p * (2.5 if turbulent else 1.0) + samples * 2e-6
+    return Estimate("simulate", samples, memory, time_s)
+
+
+def settle(n_elements: int, duration_s: float, output_step_s: float) -> Estimate:
+    samples = int(min(duration_s / output_step_s, 1e18)) + 1
+    a, p = _SETTLE_COST
+    return Estimate("settle", samples, samples * 6 * 8.0 * 3, duration_s * a * (n_elements / 5.0) ** p)
+
+
+def modal(n_elements: int) -> Estimate:
+    nx = n_states(n_elements)
+    # A, its eigenvectors (complex) and the shapes: about six dense nx-by-nx arrays
+    return Estimate("modal", nx, 6 * 16.0 * nx * nx, _MODAL_S_PER_N3 * nx**3 + 1.0)
+
+
+def check(estimate: Estimate, force: bool, hint: str) -> None:
+    """ConfigError (exit 2) when ``estimate`` is over a limit and ``force`` is not given."""
+    over = estimate.over()
+    if over and not force:
+        raise ConfigError(
+            "run size",
+            estimate.describe(),
+            "within the limits",
+            message=f"{estimate.describe()}, over the limits ({'; '.join(over)}): {hint}, or give --force",
+        )
+
+
+__all__ = ["Estimate", "MAX_MEMORY_BYTES", "MAX_SAMPLES", "MAX_TIME_S", "check", "modal", "settle", "simulation"]

@@ -1,0 +1,62 @@
+"""Ctrl-C during a run: recognised however the solver reports it, and turned into :class:`Interrupted`.
+
+CasADi polls for Ctrl-C inside its integrators; when it sees one it aborts the
+solve and reports a solver failure (``CV_RHSFUNC_FAIL``) or leaves Python with
+a ``SystemError``. Inside :func:`sigint_guard` a Ctrl-C is first recorded and
+then raised as usual, so the run loop can tell an interrupt from a real
+failure whatever exception reaches it (:func:`pending`), and report the time
+reached instead of a solver error.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+import threading
+
+_pending = threading.Event()
+
+
+class Interrupted(KeyboardInterrupt):
+    """A run stopped by Ctrl-C. ``time_reached_s`` is the last completed output time (None if not a time run)."""
+
+    def __init__(self, what: str, time_reached_s: float | None = None):
+        self.what = what
+        self.time_reached_s = time_reached_s
+        text = f"{what} interrupted" + (
+            f" at t = {time_reached_s:g} s (the last completed output)" if time_reached_s is not None else ""
+        )
+        super().__init__(text)
+
+
+@contextlib.contextmanager
+def sigint_guard():
+    """Record Ctrl-C (then raise KeyboardInterrupt as Python does) while the block runs; no-op off the main thread."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.getsignal(signal.SIGINT)
+
+    def handler(signum, frame):
+        _pending.set()
+        raise KeyboardInterrupt
+
+    _pending.clear()
+    signal.signal(signal.SIGINT, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def pending() -> bool:
+    """Whether a Ctrl-C arrived inside the current :func:`sigint_guard`."""
+    return _pending.is_set()
+
+
+def was_interrupt(exc: BaseException) -> bool:
+    """Whether ``exc`` is (or was caused by) a Ctrl-C."""
+    return isinstance(exc, KeyboardInterrupt) or pending()
+
+
+__all__ = ["Interrupted", "pending", "sigint_guard", "was_interrupt"]

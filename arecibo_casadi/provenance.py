@@ -1,0 +1,104 @@
+"""What produced a result: the resolved configuration, a fingerprint of the code, library versions; strict JSON.
+
+Every JSON output of the CLI and every saved ``summary.json`` carries
+:func:`provenance` of its configuration, so ``arecibo equilibrium
+--platform-mass 1e6 --json`` can be told from the preset, and a result can be
+traced to the code that computed it. :func:`dumps` is the one JSON encoder:
+strict JSON (no ``NaN`` or ``Infinity``; a non-finite number becomes ``null``).
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .config import AreciboConfig, flatten
+
+PACKAGE_DIR = Path(__file__).resolve().parent
+
+
+@functools.lru_cache(maxsize=1)
+def code_fingerprint() -> str:
+    """sha256 (16 hex digits) of every Python source of the package: it changes with any change to the code."""
+    h = hashlib.sha256()
+    for path in sorted(PACKAGE_DIR.rglob("*.py")):
+        h.update(path.relative_to(PACKAGE_DIR).as_posix().encode())
+        h.update(b"\0")
+        h.update(path.read_bytes())
+        h.update(b"\0")
+    return h.hexdigest()[:16]
+
+
+@functools.lru_cache(maxsize=1)
+def library_versions() -> dict:
+    import casadi
+    import pandas
+    import scipy
+
+    from . import __version__
+
+    return {
+        "arecibo_casadi": __version__,
+        "casadi": casadi.__version__,
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        "pandas": pandas.__version__,
+    }
+
+
+def overrides(config: AreciboConfig) -> dict:
+    """The fields (dotted names) in which ``config`` differs from the preset it was made from."""
+    from .presets import PRESETS
+
+    base_name = config.base_name
+    if base_name not in PRESETS:
+        return flatten({k: v for k, v in config.to_dict().items() if k != "name"})
+    base = flatten(PRESETS[base_name]().to_dict())
+    mine = flatten(config.to_dict())
+    return {k: v for k, v in mine.items() if k != "name" and base.get(k) != v}
+
+
+def provenance(config: AreciboConfig, **settings) -> dict:
+    """The ``provenance`` block of a result: configuration (every field), its hash, overrides, code and versions.
+
+    ``settings`` (solver options, run settings) are recorded beside them.
+    """
+    return {
+        "config_name": config.name,
+        "config_hash": config.fingerprint(),
+        "overrides": overrides(config),
+        "config": config.to_dict(),
+        "code_fingerprint": code_fingerprint(),
+        "versions": library_versions(),
+        **({"settings": settings} if settings else {}),
+    }
+
+
+def jsonable(obj):
+    """Plain JSON values: numpy scalars and arrays as numbers and lists, non-finite floats as None."""
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return jsonable(obj.tolist())
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    if isinstance(obj, Path):
+        return str(obj)
+    return obj
+
+
+def dumps(obj, **kwargs) -> str:
+    """Strict JSON of ``obj`` (see :func:`jsonable`)."""
+    return json.dumps(jsonable(obj), allow_nan=False, **kwargs)

@@ -1,0 +1,368 @@
+"""The error boundary of the command line (issue 11): every exit code of `arecibo --help` has a test here, and
+every user error is one line, never a traceback. docs/failure_modes.md lists each case and names its test."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from arecibo_casadi import cli
+from arecibo_casadi.errors import AreciboError, ConvergenceError
+
+
+def _one_line(err: str) -> str:
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    return lines[0]
+
+
+def _replace_command(monkeypatch, name: str, func) -> None:
+    """Make subcommand ``name`` run ``func(args)`` (to drive an exit path on purpose)."""
+    parser = cli.build_parser()
+    parser._subparsers._group_actions[0].choices[name].set_defaults(func=func)
+    monkeypatch.setattr(cli, "build_parser", lambda: parser)
+
+
+def test_exit_codes_are_documented_in_help(capsys):
+    assert cli.main(["--help"]) == 0
+    out = capsys.readouterr().out
+    for code in cli.EXIT_CODES:
+        assert f"  {code:>3}  " in out
+    assert "T1 on +X" in out and "blows toward" in out
+
+
+def test_exit_0_and_version(capsys):
+    assert cli.main(["equilibrium"]) == 0
+    assert cli.main(["--version"]) == 0
+    assert "arecibo_casadi" in capsys.readouterr().out
+
+
+def test_exit_1_is_a_bug_with_its_traceback():
+    """An unexpected exception is a bug: the traceback is printed and the process exits 1."""
+    code = (
+        "import sys; from arecibo_casadi import cli\n"
+        "def boom(args): raise RuntimeError('a bug')\n"
+        "cli.cmd_equilibrium = boom\n"
+        "sys.exit(cli.main(['equilibrium']))"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 1 and "RuntimeError: a bug" in r.stderr
+
+
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["equilibrium", "--attach-radius", "300"], "platform.attach_radius_m"),
+        (["equilibrium", "--elements", "0"], "n_elements"),
+        (["equilibrium", "--bogus"], "unrecognized arguments: --bogus"),
+        (["simulate", "--duration", "-1"], "duration_s"),
+        (["optimise", "attachment", "--directions", "0,,30"], "no empty entry"),
+        (["optimise", "attachment", "--directions", "0,30,0"], "twice"),
+        (["modal", "--modes", "0"], "--modes"),
+        (["study", "nonsense"], "study"),
+        (["study", "modal", "--workers", "2"], "unrecognized arguments: --workers"),
+    ],
+)
+def test_exit_2_bad_input_is_one_line(capsys, argv, needle):
+    assert cli.main(argv) == 2
+    assert needle in _one_line(capsys.readouterr().err)
+
+
+def test_exit_2_output_folder_problems_before_anything_runs(tmp_path, capsys, monkeypatch):
+    """An existing file, a folder under /proc, a folder that cannot be written: one line, exit 2, and the
+    computation is never started."""
+    import arecibo_casadi.simulate as simulate_module
+
+    def never(*a, **k):
+        raise AssertionError("the run started before its output folder was checked")
+
+    monkeypatch.setattr(simulate_module, "simulate", never)
+    a_file = tmp_path / "file"
+    a_file.write_text("x")
+    for target, needle in ((a_file, "existing file"), ("/proc/arecibo-out", "can be created")):
+        assert cli.main(["simulate", "--duration", "2", "--out", str(target)]) == 2
+        assert "--out" in _one_line(capsys.readouterr().err) and needle
+    for argv in (["modal", "--out", str(a_file)], ["study", "wind_speed", "--quick", "--out", str(a_file)]):
+        assert cli.main(argv) == 2
+        assert "--out" in _one_line(capsys.readouterr().err)
+    args = ["study", "wind_speed", "--quick", "--out", str(tmp_path / "o"), "--cache-dir", str(a_file)]
+    assert cli.main(args) == 2
+    assert "cache_dir" in _one_line(capsys.readouterr().err)
+
+
+def test_exit_2_read_only_folder(tmp_path, capsys):
+    """Root writes through permissions, so as root the read-only place is sysfs (Operation not permitted)."""
+    if os.geteuid() == 0:
+        target = "/sys/arecibo-out"
+    else:
+        ro = tmp_path / "ro"
+        ro.mkdir()
+        ro.chmod(0o555)
+        target = str(ro / "x")
+    assert cli.main(["simulate", "--duration", "2", "--out", target]) == 2
+    assert "--out" in _one_line(capsys.readouterr().err)
+
+
+def test_jit_builds_in_the_cache_never_in_the_current_folder(tmp_path, monkeypatch):
+    """Compiler output goes to ARECIBO_JIT_DIR/pid-N; a folder of a dead process is removed by the next compile."""
+    import shutil
+
+    if shutil.which("gcc") is None:
+        pytest.skip("no C compiler")
+    jit_dir = tmp_path / "jit"
+    stale = jit_dir / "pid-999999999"
+    stale.mkdir(parents=True)
+    (stale / "tmp_casadi_compiler_shellXXXX.o").write_text("left by a killed run")
+    work = tmp_path / "cwd"
+    work.mkdir()
+    env = dict(os.environ, ARECIBO_JIT_DIR=str(jit_dir))
+    r = subprocess.run(
+        [sys.executable, "-m", "arecibo_casadi", "simulate", "--integrator", "rk4", "--jit", "--duration", "1"],
+        cwd=work,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 0, r.stderr
+    assert list(work.iterdir()) == []
+    assert not stale.exists()
+
+
+def test_exit_2_unreachable_scheduler_within_the_timeout(tmp_path, capsys):
+    pytest.importorskip("distributed")
+    t0 = time.perf_counter()
+    args = ["--quick", "--out", str(tmp_path / "o"), "--cache-dir", str(tmp_path / "c")]
+    assert cli.main(["study", "wind_speed", *args, "--scheduler", "tcp://127.0.0.1:9", "--scheduler-timeout", "2"]) == 2
+    assert "none answered within 2 s" in _one_line(capsys.readouterr().err)
+    assert time.perf_counter() - t0 < 20
+    assert cli.main(["study", "wind_speed", *args, "--scheduler", "localhost"]) == 2
+    assert "tcp://" in _one_line(capsys.readouterr().err)
+
+
+def test_exit_2_runs_above_the_size_limits(capsys):
+    for argv in (
+        ["simulate", "--duration", "1e9"],
+        ["simulate", "--output-step", "1e-6"],
+        ["settle", "--duration", "1e12"],
+        ["modal", "--elements", "200"],
+    ):
+        assert cli.main(argv) == 2, argv
+        line = _one_line(capsys.readouterr().err)
+        assert "over the limits" in line and "--force" in line
+
+
+def test_exit_3_no_equilibrium(monkeypatch, capsys):
+    import arecibo_casadi.equilibrium as equilibrium
+
+    def fails(*a, **k):
+        raise ConvergenceError("equilibrium not found", residual_norm=0.5, iterations=60)
+
+    monkeypatch.setattr(equilibrium, "solve_equilibrium", fails)
+    assert cli.main(["equilibrium"]) == 3
+    assert "residual_norm=5.000e-01" in _one_line(capsys.readouterr().err)
+
+
+def test_exit_3_ipopt_finds_no_optimum(capsys):
+    """Safety factor 2 is infeasible for the original (it runs at 1.49 at rest): IPOPT's status is printed."""
+    assert cli.main(["optimise", "attachment", "--safety-factor", "2"]) == 3
+    assert "IPOPT" in _one_line(capsys.readouterr().err)
+
+
+def test_exit_4_other_package_errors(monkeypatch, capsys):
+    def other(args):
+        raise AreciboError("something the package could not do")
+
+    _replace_command(monkeypatch, "equilibrium", other)
+    assert cli.main(["equilibrium"]) == 4
+    assert "could not do" in _one_line(capsys.readouterr().err)
+
+
+def test_exit_5_integration_failure_with_time_reached(capsys):
+    assert cli.main(["simulate", "--integrator", "rk4", "--step", "0.05", "--duration", "5", "--wind-speed", "5"]) == 5
+    assert "time reached" in _one_line(capsys.readouterr().err)
+
+
+def test_exit_6_a_finished_run_is_never_lost(tmp_path, capsys, monkeypatch):
+    """The folder passes its check but fails when written: the results go to a fresh folder, which is named."""
+    from arecibo_casadi.simulate import Simulation
+
+    real_save = Simulation.save
+    calls = []
+
+    def save_fails_once(self, out_dir, fmt="csv"):
+        calls.append(out_dir)
+        if len(calls) == 1:
+            raise OSError(28, "No space left on device")
+        return real_save(self, out_dir, fmt)
+
+    monkeypatch.setattr(Simulation, "save", save_fails_once)
+    assert cli.main(["simulate", "--duration", "2", "--out", str(tmp_path / "run"), "--json"]) == 6
+    captured = capsys.readouterr()
+    json.loads(captured.out)  # the summary is still printed
+    line = _one_line(captured.err)
+    fallback = line.rsplit(" ", 1)[-1]
+    assert "No space left" in line and os.path.exists(os.path.join(fallback, "summary.json"))
+
+
+def test_exit_7_study_with_failed_cases_and_keep_going(tmp_path, monkeypatch, capsys):
+    import arecibo_casadi.sweep as sweep
+
+    real = sweep.run_case
+
+    def fail_the_windiest(row):
+        out = real(row)
+        if row.get("wind_speed_m_s") == 30.0:
+            out["error"] = "IntegrationError: made to fail by the test"
+        return out
+
+    monkeypatch.setattr(sweep, "run_case", fail_the_windiest)
+    args = ["--quick", "--out", str(tmp_path / "o"), "--cache-dir", str(tmp_path / "c"), "--workers", "1"]
+    assert cli.main(["study", "wind_speed", *args]) == 7
+    assert "1 of 4 case(s) failed" in capsys.readouterr().err
+    assert cli.main(["study", "wind_speed", *args, "--keep-going"]) == 0
+
+
+def test_exit_130_interrupt_mapping(monkeypatch, capsys):
+    from arecibo_casadi.interrupt import Interrupted
+    from arecibo_casadi.sweep import SweepInterrupted
+
+    for exc, needle in (
+        (KeyboardInterrupt(), "interrupted"),
+        (Interrupted("rk4 run", 12.5), "interrupted at t = 12.5 s"),
+        (SweepInterrupted(3, 10, "/tmp/cases"), "kept 3 of 10 cases in /tmp/cases; rerun to resume"),
+    ):
+
+        def raiser(args, exc=exc):
+            raise exc
+
+        _replace_command(monkeypatch, "equilibrium", raiser)
+        assert cli.main(["equilibrium"]) == 130
+        assert needle in _one_line(capsys.readouterr().err)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["simulate", "--elements", "20", "--wind-speed", "10", "--duration", "70"],  # CVODES (C++ inside)
+        ["simulate", "--elements", "20", "--wind-speed", "10", "--integrator", "scipy-radau"],  # Python loop
+        ["settle", "--elements", "10", "--duration", "1000", "--force"],
+    ],
+)
+def test_exit_130_ctrl_c_during_a_run(argv):
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "arecibo_casadi", *argv], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    time.sleep(5)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130, err
+    assert "interrupted at t = " in err and "Traceback" not in err and "SystemError" not in err
+
+
+def test_exit_141_closed_pipe_is_quiet():
+    r = subprocess.run(
+        ["bash", "-c", f"{sys.executable} -m arecibo_casadi modal --modes 40 | head -1; echo ${{PIPESTATUS[0]}}"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    lines = r.stdout.strip().splitlines()
+    assert len(lines) == 2 and lines[-1] in ("0", "141"), r.stdout  # 0 if everything fitted the pipe's buffer
+    assert r.stderr == ""
+
+
+def test_exit_141_when_the_pipe_closes_early(monkeypatch):
+    """A write into a closed pipe inside the command: exit 141 and nothing on stderr."""
+
+    def closed(args):
+        raise BrokenPipeError
+
+    _replace_command(monkeypatch, "equilibrium", closed)
+    monkeypatch.setattr(cli, "_quiet_stdout", lambda: None)
+    assert cli.main(["equilibrium"]) == 141
+
+
+# --------------------------------------------------------------------------- warnings
+
+
+def test_warning_cable_above_breaking_strength(capsys):
+    assert cli.main(["equilibrium", "--platform-mass", "1.2e6"]) == 0
+    assert "of its breaking strength" in capsys.readouterr().out
+    assert cli.main(["equilibrium", "--platform-mass", "1.2e6", "--json"]) == 0
+    warnings = json.loads(capsys.readouterr().out)["warnings"]
+    assert len(warnings) == 3 and all("1.103 of its breaking strength" in w for w in warnings)
+
+
+def test_warnings_slack_element_and_platform_below_the_dish():
+    from arecibo_casadi import original, solve_equilibrium
+    from arecibo_casadi.checks import dish_surface_z_m, equilibrium_warnings
+
+    eq = solve_equilibrium(original())
+    assert equilibrium_warnings(eq) == []
+    tensions = eq.tensions_n.copy()
+    tensions[1, 2] = -1.0
+    assert any("1 slack element" in w for w in equilibrium_warnings(dataclasses.replace(eq, tensions_n=tensions)))
+    low = eq.cm_position_m.copy()
+    low[2] = 3.0
+    assert any("below the reflector" in w for w in equilibrium_warnings(dataclasses.replace(eq, cm_position_m=low)))
+    # the dish: 305 m across, radius of curvature 265 m, lowest point at the origin
+    assert dish_surface_z_m(0.0) == 0.0 and dish_surface_z_m(152.5) == pytest.approx(265 - np.sqrt(265**2 - 152.5**2))
+
+
+def test_warnings_unsettled_settle_runs(capsys):
+    """A short settle with the thesis's damping is still moving; a huge added damping freezes the platform at its
+    release height, which looks settled but is far from the equilibrium: both say so."""
+    assert cli.main(["settle", "--duration", "60", "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert not s["settled"] and any("not settled" in w for w in s["warnings"])
+    assert cli.main(["settle", "--duration", "20", "--extra-damping", "1e9", "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["late_peak_to_peak_z_m"] < 1e-3 and s["distance_from_equilibrium_m"] > 10
+    assert any("not at equilibrium" in w for w in s["warnings"])
+    assert cli.main(["settle", "--duration", "300", "--extra-damping", "0.5", "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["settled"] and s["warnings"] == [] and s["distance_from_equilibrium_m"] < 1e-6
+
+
+def test_settle_honours_duration_and_wind(capsys):
+    """settle(duration_s=70) integrates 70 s, not 100; --wind-speed reaches the run."""
+    assert cli.main(["settle", "--duration", "70", "--extra-damping", "0.5", "--json"]) == 0
+    calm = json.loads(capsys.readouterr().out)
+    assert calm["duration_s"] == 70.0
+    assert cli.main(["settle", "--duration", "70", "--extra-damping", "0.5", "--wind-speed", "30", "--json"]) == 0
+    windy = json.loads(capsys.readouterr().out)
+    assert windy["wind_speed_m_s"] == 30.0 and windy["final_cm_m"][0] > calm["final_cm_m"][0] + 1e-3
+
+
+def test_study_writes_to_its_own_folder_and_removes_stale_files(tmp_path, monkeypatch, capsys):
+    """`arecibo study NAME` defaults to arecibo-results/NAME (never docs/results); a rerun into a folder says what
+    it replaces and removes the files its previous run wrote that this one did not."""
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["study", "wind_direction", "--quick", "--workers", "1", "--cache-dir", "c"]) == 0
+    folder = tmp_path / "arecibo-results" / "wind_direction"
+    assert (folder / "wind_direction.md").exists()
+    out = capsys.readouterr().out
+    assert "wind_direction: wrote" in out
+    manifest = json.loads((folder / ".wind_direction.manifest.json").read_text())
+    stale = folder / "old_figure.png"
+    stale.write_text("from an older version")
+    manifest["files"].append("old_figure.png")
+    (folder / ".wind_direction.manifest.json").write_text(json.dumps(manifest))
+    other = folder / "not_ours.txt"
+    other.write_text("another study's file")
+    assert cli.main(["study", "wind_direction", "--quick", "--workers", "1", "--cache-dir", "c"]) == 0
+    out = capsys.readouterr().out
+    assert "replacing" in out and "removed 1 stale: old_figure.png" in out
+    assert not stale.exists() and other.exists()
+    assert manifest["code_fingerprint"] and "arecibo study wind_direction" in manifest["command"]

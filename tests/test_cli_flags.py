@@ -1,0 +1,261 @@
+"""Every flag of every subcommand reaches the computation, changes the output, or is refused (issue 11).
+
+The walk is over the parsers themselves: a flag added without an entry in FLAGS fails
+``test_every_flag_has_an_entry``. For a flag of kind "call", the computation's entry point is replaced by a
+recorder, and the test proves that giving the flag changes what the entry point receives. Flags of kind "output"
+change what is printed or written; each names the test here that shows it. REFUSED lists the contexts in which a
+flag would do nothing, each of which must exit 2 with one line naming the flag.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+
+import pytest
+
+from arecibo_casadi import cli
+
+ENTRY_POINTS = {
+    "equilibrium": ("arecibo_casadi.equilibrium", "solve_equilibrium"),
+    "settle": ("arecibo_casadi.settle", "settle"),
+    "modal": ("arecibo_casadi.modal", "modal_analysis"),
+    "simulate": ("arecibo_casadi.simulate", "simulate"),
+    "optimise": ("arecibo_casadi.optimise", "optimise_attachment"),
+}
+BASE = {
+    "equilibrium": ["equilibrium"],
+    "settle": ["settle", "--duration", "10"],
+    "modal": ["modal"],
+    "simulate": ["simulate", "--duration", "2"],
+    "optimise": ["optimise", "attachment"],
+}
+CONFIG_FLAGS = {
+    "--preset": ([], "upgraded"),
+    "--elements": ([], "6"),
+    "--platform-mass": ([], "600000"),
+    "--attach-radius": ([], "40"),
+    "--tower-radius": ([], "220"),
+    "--mainstay-cables": ([], "5"),
+    "--backstay-cables": ([], "3"),
+    "--cable-material": ([], "plasma_rope"),
+    "--keff": ([], "rigid"),
+    "--tower-top-model": ([], "exact"),
+    "--cable-drag-law": ([], "cross_flow"),
+    "--wind-speed": ([], "5"),
+    "--wind-direction": (["--wind-speed", "5"], "30"),
+}
+#: subcommand -> flag -> (arguments it needs besides the base, its value or None for a switch, kind)
+FLAGS = {
+    "equilibrium": {**{f: (*v, "call") for f, v in CONFIG_FLAGS.items()}, "--json": ([], None, "output")},
+    "settle": {
+        **{f: (*v, "call") for f, v in CONFIG_FLAGS.items()},
+        "--duration": ([], "20", "call"),
+        "--output-step": ([], "2", "call"),
+        "--extra-damping": ([], "0.5", "call"),
+        "--force": (["--duration", "1e7"], None, "force"),
+        "--json": ([], None, "output"),
+    },
+    "modal": {
+        **{f: (*v, "call") for f, v in CONFIG_FLAGS.items()},
+        "--modes": ([], "3", "output"),
+        "--undamped": ([], None, "call"),
+        "--json": ([], None, "output"),
+        "--out": ([], "DIR", "output"),
+        "--force": (["--elements", "200"], None, "force"),
+    },
+    "simulate": {
+        **{f: (*v, "call") for f, v in CONFIG_FLAGS.items()},
+        "--duration": ([], "3", "call"),
+        "--output-step": ([], "0.5", "call"),
+        "--ramp-start": (["--wind-speed", "5"], "0.5", "call"),
+        "--ramp-end": (["--wind-speed", "5"], "1.5", "call"),
+        "--no-ramp": (["--wind-speed", "5"], None, "call"),
+        "--turbulence-intensity": (["--wind-speed", "5"], "0.1", "call"),
+        "--length-scale": (["--wind-speed", "5", "--turbulence-intensity", "0.1"], "100", "call"),
+        "--spectrum": (["--wind-speed", "5", "--turbulence-intensity", "0.1"], "kaimal", "call"),
+        "--seed": (["--wind-speed", "5", "--turbulence-intensity", "0.1"], "3", "call"),
+        "--harmonics": (["--wind-speed", "5", "--turbulence-intensity", "0.1"], "50", "call"),
+        "--max-frequency": (["--wind-speed", "5", "--turbulence-intensity", "0.1"], "1", "call"),
+        "--integrator": ([], "rk4", "call"),
+        "--rtol": ([], "1e-7", "call"),
+        "--atol": ([], "1e-8", "call"),
+        "--step": (["--integrator", "rk4"], "0.005", "call"),
+        "--max-order": ([], "3", "call"),
+        "--jit": (["--integrator", "rk4"], None, "call"),
+        "--out": ([], "DIR", "output"),
+        "--format": (["--out", "DIR"], "parquet", "output"),
+        "--force": (["--duration", "1e7"], None, "force"),
+        "--json": ([], None, "output"),
+    },
+    "optimise": {
+        **{f: (*v, "call") for f, v in CONFIG_FLAGS.items() if f not in ("--attach-radius", "--wind-direction")},
+        "--attach-radius": ([], "40", "refused"),
+        "--wind-direction": ([], "30", "refused"),
+        "--directions": ([], "0,60", "call"),
+        "--weight-tilt": ([], "0.5", "call"),
+        "--safety-factor": ([], "1.5", "call"),
+        "--aggregate": ([], "mean", "call"),
+        "--min-radius": ([], "20", "call"),
+        "--max-radius": ([], "50", "call"),
+        "--json": ([], None, "output"),
+    },
+}
+#: (subcommand, arguments) that give a flag where it would do nothing: each must be refused naming the flag
+REFUSED = [
+    ("equilibrium", ["--wind-direction", "30"], "--wind-direction"),
+    ("settle", ["--wind-direction", "30"], "--wind-direction"),
+    ("modal", ["--wind-direction", "30"], "--wind-direction"),
+    ("simulate", ["--wind-direction", "30"], "--wind-direction"),
+    ("simulate", ["--seed", "3", "--wind-speed", "10"], "--seed"),
+    ("simulate", ["--length-scale", "100", "--wind-speed", "10"], "--length-scale"),
+    ("simulate", ["--spectrum", "kaimal", "--wind-speed", "10"], "--spectrum"),
+    ("simulate", ["--harmonics", "50", "--wind-speed", "10"], "--harmonics"),
+    ("simulate", ["--max-frequency", "1", "--wind-speed", "10"], "--max-frequency"),
+    ("simulate", ["--turbulence-intensity", "0.1"], "--turbulence-intensity"),
+    ("simulate", ["--turbulence-intensity", "0", "--wind-speed", "10"], "--turbulence-intensity"),
+    ("simulate", ["--ramp-start", "100", "--wind-speed", "10"], "--ramp-start"),
+    ("simulate", ["--ramp-start", "0.5"], "--ramp-start"),
+    ("simulate", ["--ramp-end", "2", "--wind-speed", "10", "--no-ramp"], "--ramp-end"),
+    ("simulate", ["--no-ramp"], "--no-ramp"),
+    ("simulate", ["--max-order", "3", "--integrator", "rk4"], "--max-order"),
+    ("simulate", ["--max-order", "3", "--integrator", "radau5"], "--max-order"),
+    ("simulate", ["--rtol", "1e-6", "--integrator", "rk4"], "--rtol"),
+    ("simulate", ["--atol", "1e-6", "--integrator", "radau5"], "--atol"),
+    ("simulate", ["--step", "0.01"], "--step"),
+    ("simulate", ["--jit"], "--jit"),
+    ("simulate", ["--format", "csv"], "--format"),
+    ("optimise", ["--wind-direction", "45"], "--wind-direction"),
+    ("optimise", ["--attach-radius", "50"], "--attach-radius"),
+]
+
+
+class Reached(Exception):
+    """Raised by the recorder in place of the computation."""
+
+
+def _subparsers(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:
+    out = {}
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                if name == "optimise":
+                    out[name] = _subparsers(sub)["attachment"]
+                elif name != "study":
+                    out[name] = sub
+    return out
+
+
+def _options(sub: argparse.ArgumentParser) -> set[str]:
+    return {max(a.option_strings, key=len) for a in sub._actions if a.option_strings and a.dest != "help"}
+
+
+def _canonical(obj):
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        if hasattr(obj, "to_dict"):
+            return _canonical(obj.to_dict())
+        return _canonical(dataclasses.asdict(obj))
+    if isinstance(obj, dict):
+        return {k: _canonical(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_canonical(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return repr(obj)
+    return obj
+
+
+def _record(monkeypatch, command: str, argv: list[str]):
+    import importlib
+
+    module, name = ENTRY_POINTS[command]
+    seen = {}
+
+    def recorder(*args, **kwargs):
+        seen["call"] = json.dumps(_canonical({"args": list(args), "kwargs": kwargs}), sort_keys=True, default=repr)
+        raise Reached
+
+    monkeypatch.setattr(importlib.import_module(module), name, recorder)
+    with pytest.raises(Reached):
+        cli.main(argv)
+    return seen["call"]
+
+
+def test_every_flag_has_an_entry():
+    parser = cli.build_parser()
+    subs = _subparsers(parser)
+    assert set(subs) == set(FLAGS)
+    for name, sub in subs.items():
+        assert _options(sub) == set(FLAGS[name]), f"{name}: flags without an entry (or stale entries)"
+
+
+@pytest.mark.parametrize(
+    "command, flag",
+    [(c, f) for c, flags in FLAGS.items() for f, (_, _, kind) in flags.items() if kind == "call"],
+)
+def test_flag_reaches_the_computation(monkeypatch, command, flag):
+    needs, value, _ = FLAGS[command][flag]
+    base = BASE[command] + needs
+    given = base + [flag] + ([] if value is None else [value])
+    assert _record(monkeypatch, command, given) != _record(monkeypatch, command, base), f"{command} {flag}"
+
+
+@pytest.mark.parametrize("command, argv, flag", REFUSED)
+def test_flag_is_refused_where_it_does_nothing(capsys, command, argv, flag):
+    assert cli.main(BASE[command] + argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and flag in err and "refused" in err, err
+
+
+@pytest.mark.parametrize(
+    "command, flag",
+    [(c, f) for c, flags in FLAGS.items() for f, (_, _, kind) in flags.items() if kind == "refused"],
+)
+def test_refused_flags_are_listed(command, flag):
+    assert any(c == command and f == flag for c, _, f in REFUSED)
+
+
+@pytest.mark.parametrize(
+    "command, flag",
+    [(c, f) for c, flags in FLAGS.items() for f, (_, _, kind) in flags.items() if kind == "force"],
+)
+def test_force_lets_a_run_over_the_limits_through(monkeypatch, capsys, command, flag):
+    needs, _, _ = FLAGS[command][flag]
+    assert cli.main(BASE[command] + needs) == 2
+    assert "over the limits" in capsys.readouterr().err
+    _record(monkeypatch, command, BASE[command] + needs + [flag])  # reaches the computation
+
+
+def test_json_is_strict_and_carries_provenance_and_warnings(capsys):
+    """--json (an output flag of every subcommand): strict JSON (a rigid tower is null plus rigid: true), the
+    resolved configuration, its hash and overrides, and a warnings list."""
+    assert cli.main(["equilibrium", "--keff", "rigid", "--platform-mass", "6e5", "--json"]) == 0
+    text = capsys.readouterr().out
+    out = json.loads(text, parse_constant=lambda c: pytest.fail(f"non-strict JSON constant {c}"))
+    prov = out["provenance"]
+    assert prov["config"]["towers"]["k_eff_n_per_m"] is None and prov["config"]["towers"]["rigid"] is True
+    assert prov["overrides"] == {"platform.mass_kg": 6e5, "towers.rigid": True}
+    assert out["preset"] == "original (modified)" and prov["config_hash"] and prov["code_fingerprint"]
+    assert out["warnings"] == []
+    assert cli.main(["equilibrium", "--json"]) == 0
+    plain = json.loads(capsys.readouterr().out)
+    assert plain["preset"] == "original" and plain["provenance"]["overrides"] == {}
+    assert plain["provenance"]["config_hash"] != prov["config_hash"]
+
+
+def test_modes_limits_the_printed_table(capsys):
+    assert cli.main(["modal", "--modes", "3"]) == 0
+    three = capsys.readouterr().out.strip().splitlines()
+    assert cli.main(["modal", "--modes", "5", "--json"]) == 0
+    five = json.loads(capsys.readouterr().out)
+    assert len(three) == 2 + 3 and len(five["modes"]) == 5 and five["provenance"]["settings"]["damped"] is True
+
+
+def test_out_and_format_write_the_files(tmp_path, capsys):
+    assert cli.main(["simulate", "--duration", "2", "--out", str(tmp_path / "a"), "--format", "parquet"]) == 0
+    assert (tmp_path / "a" / "timeseries.parquet").stat().st_size > 0
+    summary = json.loads((tmp_path / "a" / "summary.json").read_text())
+    assert summary["provenance"]["settings"]["duration_s"] == 2.0
+    assert cli.main(["modal", "--out", str(tmp_path / "m"), "--modes", "2"]) == 0
+    assert (tmp_path / "m" / "modes.csv").stat().st_size > 0 and (tmp_path / "m" / "mode_shapes.png").exists()
