@@ -88,7 +88,16 @@ def _duration(seconds: float) -> str:
     return f"{seconds / (86400 * 365):.3g} years"
 
 
+def _check_times(duration_s: float, output_step_s: float) -> None:
+    # the estimate comes before the run's own checks, so it checks what it divides by
+    if not (isinstance(duration_s, (int, float)) and math.isfinite(duration_s) and duration_s > 0):
+        raise ConfigError("duration_s", duration_s, "a finite number > 0")
+    if not (isinstance(output_step_s, (int, float)) and math.isfinite(output_step_s) and output_step_s > 0):
+        raise ConfigError("output_step_s", output_step_s, "a finite number > 0")
+
+
 def simulation(n_elements: int, duration_s: float, output_step_s: float, integrator: str, turbulent: bool) -> Estimate:
+    _check_times(duration_s, output_step_s)
     samples = int(min(duration_s / output_step_s, 1e18)) + 1
     nx = n_states(n_elements)
     # states (nx per sample), their mapped outputs and the frame (about 60 columns), a few copies at once
@@ -99,6 +108,7 @@ def simulation(n_elements: int, duration_s: float, output_step_s: float, integra
 
 
 def settle(n_elements: int, duration_s: float, output_step_s: float) -> Estimate:
+    _check_times(duration_s, output_step_s)
     samples = int(min(duration_s / output_step_s, 1e18)) + 1
     a, p = _SETTLE_COST
     return Estimate("settle", samples, samples * 6 * 8.0 * 3, duration_s * a * (n_elements / 5.0) ** p)

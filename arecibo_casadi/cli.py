@@ -211,7 +211,9 @@ REFUSALS = {
         "atol": _refuse_tolerance,
         "step": _refuse_step,
         "jit": _refuse_jit,
-        "format": lambda a: None if a.out else "it is the format of the files that --out writes: give --out",
+        "format": lambda a: (
+            None if a.out is not None else "it is the format of the files that --out writes: give --out"
+        ),
     },
     "optimise": {
         "wind_direction": lambda a: "the optimisation runs over --directions",
@@ -370,7 +372,7 @@ def cmd_modal(args) -> int:
     if args.modes < 1:
         raise ConfigError("--modes", args.modes, "an integer >= 1")
     config = config_from_args(args)
-    out = ensure_writable_dir("--out", args.out) if args.out else None
+    out = ensure_writable_dir("--out", args.out) if args.out is not None else None
     _estimate(budget.modal(config.n_elements), args.force, "lower --elements")
     fallback = False
     estimate = budget.modal(config.n_elements)
@@ -465,7 +467,7 @@ def cmd_simulate(args) -> int:
 
     config = config_from_args(args)
     wind = wind_field_from_args(args)
-    out = ensure_writable_dir("--out", args.out) if args.out else None
+    out = ensure_writable_dir("--out", args.out) if args.out is not None else None
     _estimate(
         budget.simulation(
             config.n_elements, args.duration, args.output_step, args.integrator, wind.turbulence is not None

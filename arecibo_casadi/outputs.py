@@ -24,6 +24,8 @@ from .errors import ConfigError
 
 def ensure_writable_dir(flag: str, path: str | Path) -> Path:
     """``path`` as an existing, writable folder (created with its parents), or ConfigError naming ``flag``."""
+    if not str(path).strip():
+        raise ConfigError(flag, str(path), "a folder name (it is empty)")
     p = Path(path).expanduser()
     if p.exists() and not p.is_dir():
         raise ConfigError(flag, str(p), "a folder (this is an existing file)")

@@ -29,6 +29,7 @@ from .config import AreciboConfig
 from .errors import ConfigError, ConvergenceError, IntegrationError
 from .geometry import attachment_points_body, tower_rest_points
 from .interrupt import Interrupted, sigint_guard, was_interrupt
+from .interrupt import pending as interrupt_pending
 from .model.assemble import Structure, build_system, structure_of
 from .model.parameters import parameter_vector
 from .model.state import StateLayout
@@ -188,6 +189,8 @@ def settle(
                             "CVODES failed during settle", time_reached_s=i * chunk, detail=str(exc)[:400]
                         ) from exc
                     raise
+                if interrupt_pending():  # a Ctrl-C that CasADi swallowed inside an evaluation
+                    raise Interrupted("settle", time_reached_s=i * chunk)
                 xs = np.asarray(res["xf"])
                 if not np.all(np.isfinite(xs)):
                     raise IntegrationError("non-finite state during settle", time_reached_s=i * chunk)

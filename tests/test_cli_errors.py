@@ -255,7 +255,7 @@ def test_exit_130_interrupt_mapping(monkeypatch, capsys):
     "argv",
     [
         ["simulate", "--elements", "20", "--wind-speed", "10", "--duration", "70"],  # CVODES (C++ inside)
-        ["simulate", "--elements", "20", "--wind-speed", "10", "--integrator", "scipy-radau"],  # Python loop
+        ["simulate", "--elements", "20", "--wind-speed", "10", "--integrator", "scipy-radau", "--duration", "200"],
         ["settle", "--elements", "10", "--duration", "1000", "--force"],
     ],
 )

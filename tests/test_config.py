@@ -67,3 +67,32 @@ def test_inertia_scales_with_mass_and_override_is_kept():
     assert heavy == pytest.approx(tuple(2 * v for v in base), rel=1e-12)
     fixed = derive(original().replace(**{"platform.inertia_kg_m2": (1.0, 2.0, 3.0)})).platform_inertia_kg_m2
     assert fixed == (1.0, 2.0, 3.0)
+
+
+def test_a_changed_configuration_does_not_claim_the_preset_name():
+    from arecibo_casadi import original, upgraded
+
+    base = original()
+    assert base.replace().name == "original"
+    assert base.replace(**{"platform.mass_kg": base.platform.mass_kg}).name == "original"  # no change, no new name
+    heavy = base.replace(**{"platform.mass_kg": 6e5})
+    assert heavy.name == "original (modified)" and heavy.base_name == "original"
+    assert heavy.replace(**{"platform.mass_kg": 7e5}).name == "original (modified)"
+    assert upgraded().name == "upgraded"  # a preset names itself
+
+
+def test_to_dict_is_strict_json_and_reloads_exactly():
+    import json
+    import math
+
+    from arecibo_casadi import AreciboConfig, original, plasma_rope, upgraded
+
+    rigid = original().replace(**{"towers.k_eff_n_per_m": math.inf, "platform.inertia_kg_m2": (1e8, 1e8, 2e8)})
+    for cfg in (original(), upgraded(), plasma_rope(), rigid):
+        text = cfg.to_json()
+        assert "Infinity" not in text and "NaN" not in text
+        again = AreciboConfig.from_dict(json.loads(text))
+        assert again == cfg and again.fingerprint() == cfg.fingerprint()
+    assert json.loads(rigid.to_json())["towers"]["rigid"] is True
+    with pytest.raises(ConfigError, match="platform.mas_kg"):
+        AreciboConfig.from_dict({"platform": {"mas_kg": 1.0}})

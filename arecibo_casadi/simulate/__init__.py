@@ -26,6 +26,7 @@ from ..config import AreciboConfig
 from ..equilibrium import Equilibrium, solve_equilibrium
 from ..errors import ConfigError, IntegrationError
 from ..interrupt import Interrupted, sigint_guard, was_interrupt
+from ..interrupt import pending as interrupt_pending
 from ..metrics import INDICATOR_METRICS, indicators, time_series
 from ..model.assemble import structure_of
 from ..model.parameters import parameter_vector
@@ -262,6 +263,8 @@ def simulate(
                         time_reached_s=t_offset + first * output_step_s,
                         detail="a fixed step above the stability limit?" if not backend.adaptive else "",
                     )
+                if interrupt_pending():  # a Ctrl-C that CasADi swallowed inside an evaluation
+                    raise Interrupted(f"{integrator} run", time_reached_s=t_offset)
                 stats.add(st)
                 blocks.append(Z)
                 z = Z[:, -1]

@@ -62,12 +62,19 @@ class StudyParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
+def folder_argument(text: str) -> Path:
+    """An argparse type: a folder path, refusing the empty string (which would silently mean the current folder)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("a folder name, not an empty string")
+    return Path(text)
+
+
 def common_arguments(parser: argparse.ArgumentParser, *, sweep: bool = True) -> None:
     """The options every study takes (and, with ``sweep``, those of the sweep engine)."""
     name = _PROG[0].split()[-1]
     parser.add_argument(
         "--out",
-        type=Path,
+        type=folder_argument,
         default=DEFAULT_OUT / name,
         metavar="DIR",
         help=f"report folder (default {DEFAULT_OUT / name}; the committed reports: docs/results)",
@@ -82,7 +89,7 @@ def common_arguments(parser: argparse.ArgumentParser, *, sweep: bool = True) -> 
             "--scheduler-timeout", type=float, default=10.0, metavar="S", help="wait for the scheduler (default 10)"
         )
         parser.add_argument(
-            "--cache-dir", type=Path, help="finished-case store (default ~/.cache/arecibo_casadi/cases)"
+            "--cache-dir", type=folder_argument, help="finished-case store (default ~/.cache/arecibo_casadi/cases)"
         )
         parser.add_argument(
             "--keep-going", action="store_true", help="exit 0 even when some cases failed (they are in the report)"

@@ -1,10 +1,10 @@
 """Equilibrium report: our static equilibrium beside every number the thesis gives for it.
 
-Writes ``docs/results/equilibrium.md`` (or ``--out DIR``), CSV tables and PNG
+Writes ``equilibrium.md`` into its output folder (``--out``), CSV tables and PNG
 figures. ``--quick`` shortens the undamped settle (the full 1500 s run takes a
 few minutes of wall time) and is what the test suite runs.
 
-    arecibo study equilibrium            # full report into docs/results/
+    arecibo study equilibrium --out docs/results   # regenerate the committed report
     arecibo study equilibrium --quick --out /tmp/report
 """
 

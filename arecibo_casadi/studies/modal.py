@@ -1,12 +1,12 @@
 """Modal report: the linearised modes of the Arecibo platform at equilibrium (the thesis did not compute them).
 
-Writes ``docs/results/modal.md`` (or ``--out DIR``), CSV tables and PNG figures:
+Writes ``modal.md`` into its output folder (``--out``), CSV tables and PNG figures:
 the lowest modes of ``original`` and ``upgraded``; how the platform modes move
 with platform mass, attachment radius, k_eff and mainstay cables; aerodynamic
 damping under steady wind; and, as the elements per cable grow 5, 10, 20, 40,
 the highest frequency, the stiffness ratio and the RK4 step limit they imply.
 
-    arecibo study modal                # full report into docs/results/
+    arecibo study modal --out docs/results   # regenerate the committed report
     arecibo study modal --quick --out /tmp/modal
 """
 

@@ -1,6 +1,6 @@
 """Optimising the cable-platform attachment radius (section 7.6) with IPOPT, checked by brute force and wind runs.
 
-Writes ``docs/results/optimise_attachment.md`` (or ``--out DIR``), CSV tables and
+Writes ``optimise_attachment.md`` into its output folder (``--out``), CSV tables and
 ``pareto_attachment.png``:
 
 * the optimum of the default problem (10 m/s, worst case over 0, 30, 60 deg,
