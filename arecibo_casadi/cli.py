@@ -563,6 +563,8 @@ def cmd_optimise(args) -> int:
 def cmd_study(args) -> int:
     from .studies import ALL, STUDIES, run_study
 
+    if args.name == "status":
+        return _study_status(args.rest)
     if args.name == "list":
         width = max(len(n) for n in STUDIES)
         for name, (_, description) in STUDIES.items():
@@ -591,6 +593,26 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _study_status(rest: list[str]) -> int:
+    """`arecibo study status [--out DIR]`: which reports in DIR (default docs/results) the current code made."""
+    from .outputs import study_status
+    from .provenance import code_fingerprint
+    from .studies import COMMITTED_OUT, STUDIES
+
+    ap = _Parser(prog="arecibo study status", description=_study_status.__doc__)
+    ap.add_argument("--out", type=Path, default=COMMITTED_OUT, metavar="DIR", help="report folder")
+    folder = ap.parse_args(rest).out
+    rows = study_status(folder, STUDIES)
+    print(f"reports in {folder}, current code {code_fingerprint()}:")
+    width = max(len(r["study"]) for r in rows)
+    for r in rows:
+        detail = f"code {r['code']}, {r['finished']}" if r["code"] else ""
+        if r["missing"]:
+            detail += f"; missing {r['missing']}"
+        print(f"  {r['study']:<{width}}  {r['status']:<20} {detail}")
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -691,7 +713,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=_epilog(),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p_sd.add_argument("name", help="a study name, 'list' or 'all'")
+    p_sd.add_argument("name", help="a study name, 'list', 'all' or 'status' (which committed reports are stale)")
     p_sd.add_argument("rest", nargs=argparse.REMAINDER, help="the study's own options")
     p_sd.set_defaults(func=cmd_study)
     return parser

@@ -22,12 +22,16 @@ from .config import AreciboConfig, flatten
 PACKAGE_DIR = Path(__file__).resolve().parent
 
 
-@functools.lru_cache(maxsize=1)
-def code_fingerprint() -> str:
-    """sha256 (16 hex digits) of every Python source of the package: it changes with any change to the code."""
+@functools.lru_cache(maxsize=4)
+def code_fingerprint(package_dir: Path = PACKAGE_DIR) -> str:
+    """sha256 (16 hex digits) of every Python source of the package: it changes with any change to the code.
+
+    The model, the solvers and the studies are all in the package, so one fingerprint covers whatever computed a
+    result (a cached case, a report).
+    """
     h = hashlib.sha256()
-    for path in sorted(PACKAGE_DIR.rglob("*.py")):
-        h.update(path.relative_to(PACKAGE_DIR).as_posix().encode())
+    for path in sorted(Path(package_dir).rglob("*.py")):
+        h.update(path.relative_to(package_dir).as_posix().encode())
         h.update(b"\0")
         h.update(path.read_bytes())
         h.update(b"\0")

@@ -17,3 +17,38 @@ def markdown_table(df: pd.DataFrame, floatfmt: str = ".4g") -> str:
             cells.append(format(v, floatfmt) if isinstance(v, (float, np.floating)) else str(v))
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- verdicts
+# A comparison with the thesis states its criterion and computes its verdict from the numbers; no verdict is typed
+# into a report.
+
+
+def within(ours: float, thesis: float, rel_tol: float) -> str:
+    """'agrees' when |ours / thesis - 1| <= rel_tol, with the criterion and the measured ratio."""
+    if not (np.isfinite(ours) and np.isfinite(thesis) and thesis != 0):
+        return "not compared (no value)"
+    ratio = ours / thesis
+    ok = abs(ratio - 1) <= rel_tol
+    side = "" if ok else (", ours larger" if ratio > 1 else ", ours smaller")
+    return (
+        f"{'agrees' if ok else 'disagrees'}{side} (criterion abs(ours/thesis - 1) <= {100 * rel_tol:g} %; "
+        f"ours/thesis = {ratio:.3g})"
+    )
+
+
+def at_most(value: float, bound: float, what: str = "") -> str:
+    """'agrees' when value <= bound (a stated reading of a qualitative claim)."""
+    if not np.isfinite(value):
+        return "not compared (no value)"
+    ok = value <= bound
+    return f"{'agrees' if ok else 'disagrees'} (criterion {what or 'value'} <= {bound:g}; measured {value:.3g})"
+
+
+def within_factor(ours: float, thesis: float, factor: float) -> str:
+    """'agrees' when ours is within a factor of the thesis ("of the order of")."""
+    if not (np.isfinite(ours) and np.isfinite(thesis) and thesis > 0 and ours > 0):
+        return "not compared (no value)"
+    ratio = ours / thesis
+    ok = 1 / factor <= ratio <= factor
+    return f"{'agrees' if ok else 'disagrees'} (criterion within a factor {factor:g}; ours/thesis = {ratio:.3g})"

@@ -21,13 +21,14 @@ as is a non-integer count. In the run columns NaN means the default
 built and validated before any case runs.
 
 :func:`run_case` returns one flat dict: the steady-wind equilibrium figures
-(``static_*``), the run's indicators (``<metric>_avg|rms|peak``), solver
+(``static_*``), the run's indicators (``<metric>_avg|rms|peak``, and ``_max``,
+the signed maximum), solver
 statistics, wall times, and ``error`` (empty when the case succeeded). A case
 that fails is recorded with its error and does not stop the sweep.
 
 :func:`run_sweep` stores every finished case at once as a JSON file named by
-the hash of its full configuration, the wind, the run settings and the package
-and CasADi versions, so an interrupted sweep resumes where it stopped and an
+the hash of its full configuration, the wind, the run settings, a fingerprint
+of the package's source and the library versions, so an interrupted sweep resumes where it stopped and an
 unchanged case is never run twice. Failed cases are not stored (a rerun
 retries them); their number is in ``result.attrs["n_failed"]``. A store file
 that cannot be read is reported by name and recomputed. Workers: local
@@ -52,7 +53,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import __version__
 from .errors import ConfigError
 
 RUN_COLUMNS = {
@@ -147,12 +147,14 @@ def _preset_value(config, dotted: str):
 
 
 def case_key(spec: dict) -> str:
-    """sha256 of the case: run settings, the full resolved configuration, package and CasADi versions.
+    """sha256 of the case: run settings, the full resolved configuration, the code and the library versions.
 
     Hashing the resolved configuration (every number, not just the preset's name) means that a change to a
-    preset's values makes new keys, so a stored result is never reused for a configuration it was not run on.
+    preset's values makes new keys; hashing the package's source (:func:`~arecibo_casadi.provenance.code_fingerprint`)
+    and the versions of CasADi, numpy, scipy and pandas means that a stored result is never handed back to code
+    that did not compute it.
     """
-    import casadi
+    from .provenance import code_fingerprint, library_versions
 
     try:
         config = json.loads(_config(spec).to_json())
@@ -160,7 +162,7 @@ def case_key(spec: dict) -> str:
         config = f"invalid: {exc}"
     run = {k: v for k, v in spec.items() if k != "overrides"}
     blob = json.dumps(
-        {"run": run, "config": config, "package": __version__, "casadi": casadi.__version__}, sort_keys=True
+        {"run": run, "config": config, "code": code_fingerprint(), "versions": library_versions()}, sort_keys=True
     )
     return hashlib.sha256(blob.encode()).hexdigest()[:24]
 
@@ -354,9 +356,12 @@ def run_case(row: dict) -> dict:
                 output_step_s=spec["output_step_s"],
                 reference=eq0,
             )
+            samples = sim.frame[sim.frame.time_s > 0.0]
             for metric in RESULT_METRICS:
                 for ind in ("avg", "rms", "peak"):
                     out[f"{metric}_{ind}"] = float(sim.indicators.loc[metric, ind])
+                # the signed maximum: the thesis's "peak" of a tower deflection (positive toward the centre)
+                out[f"{metric}_max"] = float(samples[metric].max())
             for k in ("n_steps", "n_rhs_evals", "wall_time_s", "build_time_s"):
                 out[f"solver_{k}"] = sim.stats[k]
     except Exception as exc:  # recorded, not raised: one bad case must not stop a sweep

@@ -258,3 +258,25 @@ def test_sigkill_of_the_parent_leaves_no_worker(tmp_path):
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.communicate()
+
+
+def test_store_key_changes_with_the_code(tmp_path, monkeypatch):
+    """A stored case is keyed by the package's source: a change to a model file gives a new fingerprint, and a new
+    fingerprint a new key (so `arecibo study` never rebuilds a report from results of older code)."""
+    import shutil
+
+    import arecibo_casadi.provenance as provenance
+    from arecibo_casadi.provenance import PACKAGE_DIR, code_fingerprint
+
+    copy = tmp_path / "pkg"
+    shutil.copytree(PACKAGE_DIR, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    assert code_fingerprint(copy) == code_fingerprint()
+    cables = copy / "model" / "cables.py"
+    cables.write_text(cables.read_text().replace("0.5", "0.25", 1))
+    code_fingerprint.cache_clear()
+    assert code_fingerprint(copy) != code_fingerprint()
+
+    spec = case_spec({"wind_speed_m_s": 10.0})
+    before = case_key(spec)
+    monkeypatch.setattr(provenance, "code_fingerprint", lambda *a: "0000000000000000")
+    assert case_key(spec) != before

@@ -18,7 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from ..report import markdown_table  # noqa: E402
+from ..report import at_most, markdown_table, within, within_factor  # noqa: E402
 from ..sweep import run_sweep  # noqa: E402
 from . import StudyParser, common_arguments  # noqa: E402
 
@@ -26,6 +26,11 @@ from . import StudyParser, common_arguments  # noqa: E402
 TABLE_6_2_SPEEDS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 14, 15, 20, 25, 30)
 DIRECTIONS = tuple(range(0, 121, 15))
 TURBULENCE_SPEEDS = (0, 3, 6, 9, 12, 15)
+#: criteria of the comparisons with the thesis (stated in the reports beside each verdict)
+THESIS_NUMBER_TOL = 0.20  #: a number the thesis quotes ("about ...") agrees within 20 %
+QUADRATIC_FIT_TOL = 0.05  #: "fits a quadratic": every point within 5 % of the least-squares U^2 fit
+INSIGNIFICANT_M = 1.0e-3  #: "insignificant" error out of the focal plane: below 1 mm
+SIGNIFICANTLY_LESS = 0.9  #: "significantly less": a ratio at most 0.9
 #: the thesis gives no turbulence intensity; 0.15 is a typical value for open terrain at this height (our choice)
 TURBULENCE_INTENSITY = 0.15
 #: gust harmonics of the sweep's turbulent cases: 100 up to 1 Hz covers the platform modes (0.17-0.7 Hz) and keeps
@@ -92,6 +97,13 @@ def _header(title: str, name: str, args, extra: str = "") -> list[str]:
     ]
 
 
+def _ran(res: pd.DataFrame, column: str) -> str:
+    """The value(s) of a run setting over the turbulent cases, as they were run (read from the results)."""
+    turbulent = res[res.turbulence_intensity.notna()] if "turbulence_intensity" in res else res
+    values = sorted({float(v) for v in turbulent[column].dropna()}) if column in turbulent else []
+    return "/".join(f"{v:g}" for v in values) if values else "the default"
+
+
 def _agreement(res: pd.DataFrame, metric: str) -> pd.Series:
     """Relative gap between the 70 s average and the steady equilibrium (the fast path)."""
     static = res[f"static_{metric}"]
@@ -115,7 +127,7 @@ def cases_turbulence(quick: bool = False) -> pd.DataFrame:
     speeds = (0, 10) if quick else TURBULENCE_SPEEDS
     seeds = (0, 1) if quick else (0, 1, 2, 3, 4)
     rows = [
-        {"wind_speed_m_s": float(s), "turbulence_intensity": TURBULENCE_INTENSITY, "seed": k}
+        {"wind_speed_m_s": float(s), "turbulence_intensity": TURBULENCE_INTENSITY, "seed": k, **TURBULENCE_HARMONICS}
         for s in speeds
         for k in seeds
     ]
@@ -237,11 +249,18 @@ def main_wind_speed(argv=None) -> int:
     at20 = res[res.wind_speed_m_s == 20.0]
     at30 = res[res.wind_speed_m_s == 30.0]
     tilt20 = float(at20.tilt_rad_avg.iloc[0]) if len(at20) else float("nan")
+    towers = (1, 2, 3)
+    # two readings of "peak tower deflection": the largest magnitude (either way), and the thesis's own
+    # definition, the signed maximum with positive toward the centre
     defl30 = (
-        float(np.max(np.abs(at30[[f"tower_deflection_t{c}_m_peak" for c in (1, 2, 3)]].to_numpy())))
+        float(np.max(np.abs(at30[[f"tower_deflection_t{c}_m_peak" for c in towers]].to_numpy())))
         if len(at30)
         else float("nan")
     )
+    defl30_inward = (
+        float(np.max(at30[[f"tower_deflection_t{c}_m_max" for c in towers]].to_numpy())) if len(at30) else float("nan")
+    )
+    err_out = float(res.error_out_fp_m_avg.abs().max())
     table = res[
         [
             "test",
@@ -261,18 +280,23 @@ def main_wind_speed(argv=None) -> int:
         "",
         "![metrics against wind speed](wind_speed.png)",
         "",
-        "| thesis says | ours | |",
+        "| thesis says | ours | verdict (criterion) |",
         "|---|---|---|",
         f"| error in FP and tilt fit a quadratic in the speed | error in FP = {coef['error_in_fp_m']:.4g} U^2 m, "
         f"tilt = {coef['tilt_rad']:.4g} U^2 rad; largest deviation from the fit {100 * fit_err['error_in_fp_m']:.1f} % "
-        f"and {100 * fit_err['tilt_rad']:.1f} % | agrees: drag goes with U^2 and the response is linear in the load |",
-        f"| tilt about 3.5e-4 rad at 20 m/s | {tilt20:.3g} rad (70 s average) | ours is larger; see below |",
-        f"| peak tower deflection 6.2 mm at 30 m/s | {1e3 * defl30:.3g} mm (largest of the three towers, from "
-        "the zero-wind equilibrium) | see below |",
-        f"| error out of the FP insignificant | {res.error_out_fp_m_avg.abs().max():.3g} m at most | agrees |",
+        f"and {100 * fit_err['tilt_rad']:.1f} % | "
+        f"{at_most(max(fit_err.values()), QUADRATIC_FIT_TOL, 'largest relative deviation from a U^2 fit')} |",
+        f"| tilt about 3.5e-4 rad at 20 m/s | {tilt20:.3g} rad (70 s average) | "
+        f"{within(tilt20, 3.5e-4, THESIS_NUMBER_TOL)} |",
+        f"| peak tower deflection 6.2 mm at 30 m/s | {1e3 * defl30:.3g} mm read as the largest magnitude of the three "
+        f"towers | {within(defl30, 6.2e-3, THESIS_NUMBER_TOL)} |",
+        f"| (the same) | {1e3 * defl30_inward:.3g} mm read as the thesis defines the peak: the signed maximum, "
+        f"positive toward the centre | {within(defl30_inward, 6.2e-3, THESIS_NUMBER_TOL)} |",
+        f"| error out of the FP insignificant | {err_out:.3g} m at most | "
+        f"{at_most(err_out, INSIGNIFICANT_M, 'abs(error out of the FP) in m (insignificant read as 1 mm)')} |",
         "",
-        "Our tilt at 20 m/s and tower motion at 30 m/s are larger than the thesis's quoted numbers (by the factors "
-        "in the table). Both scale with the drag, so the candidates are the readings of the drag model that the "
+        "Where our tilt at 20 m/s and tower motion at 30 m/s differ from the thesis's quoted numbers, the ratios are "
+        "in the table. Both scale with the drag, so the candidates are the readings of the drag model that the "
         "text leaves open (air density, E14; loading functions, E4; relative velocity, N5; log base, N6 in "
         "docs/model.md) and the lost figures 6.6a-c, which would say whether the thesis's 3.5e-4 rad was an "
         "average or a steady value; we have not found which. The trends (quadratic, error out insignificant) "
@@ -402,7 +426,8 @@ def main_turbulence(argv=None) -> int:
         "turbulence",
         args,
         f"Gusts: von Karman spectrum, intensity {TURBULENCE_INTENSITY} (the thesis gives none; our choice), "
-        "length scale 150 m, longitudinal, lateral and vertical components, 100 harmonics up to 1 Hz "
+        "length scale 150 m, longitudinal, lateral and vertical components, "
+        f"{_ran(res, 'n_harmonics')} harmonics up to {_ran(res, 'max_frequency_hz')} Hz, as the cases ran "
         "(`arecibo_casadi/model/wind.py`).",
     ) + [
         markdown_table(summary, ".3g"),
@@ -467,17 +492,21 @@ def main_upgraded(argv=None) -> int:
     ratio_e = (windy.upgraded_error_in_fp_m_avg / windy.original_error_in_fp_m_avg).mean()
     ratio_t = (windy.upgraded_tilt_rad_avg / windy.original_tilt_rad_avg).mean()
     dz = float(u.static_cm_z_m.iloc[0] - o.static_cm_z_m.iloc[0])
+    err_out_max = max(table.original_error_out_fp_m_avg.abs().max(), table.upgraded_error_out_fp_m_avg.abs().max())
     md = _header("Section 6.8: upgraded against original", "upgraded", args) + [
         markdown_table(table, ".4g"),
         "",
         "![upgraded against original](upgraded.png)",
         "",
-        "| thesis says | ours |",
-        "|---|---|",
-        f"| equilibrium heights within 0.6 m | {abs(dz):.3f} m apart |",
-        f"| upgraded error in FP significantly less | upgraded / original = {ratio_e:.3f} on average over the speeds |",
-        f"| upgraded tilt significantly less | upgraded / original = {ratio_t:.3f} |",
-        f"| error out of FP insignificant (0.01 mm) | at most {max(table.original_error_out_fp_m_avg.abs().max(), table.upgraded_error_out_fp_m_avg.abs().max()):.3g} m |",
+        "| thesis says | ours | verdict (criterion) |",
+        "|---|---|---|",
+        f"| equilibrium heights within 0.6 m | {abs(dz):.3f} m apart | {at_most(abs(dz), 0.6, 'height difference in m')} |",
+        f"| upgraded error in FP significantly less | upgraded / original = {ratio_e:.3f} on average over the speeds "
+        f"| {at_most(ratio_e, SIGNIFICANTLY_LESS, 'ratio')} |",
+        f"| upgraded tilt significantly less | upgraded / original = {ratio_t:.3f} "
+        f"| {at_most(ratio_t, SIGNIFICANTLY_LESS, 'ratio')} |",
+        f"| error out of FP insignificant (0.01 mm) | at most {err_out_max:.3g} m "
+        f"| {within_factor(err_out_max, 1.0e-5, 3.0)} |",
         "",
         "The upgraded platform is heavier (815 t), its mainstays carry 58 % more area (0.0289 against 0.01824 m^2) "
         "and its towers are stiffer (k_eff 1.98e7 against 1.34e7 N/m, docs/results/equilibrium.md): the horizontal "
