@@ -51,8 +51,7 @@ def cable_warnings(tension_per_real_cable_n, breaking_strength_n: float, when: s
 
 def equilibrium_warnings(eq) -> list[str]:
     """Warnings for an :class:`~arecibo_casadi.equilibrium.Equilibrium`."""
-    share = eq.config.cables.single_cable_area_share
-    out = cable_warnings(eq.tensions_n.max(axis=1) * share, eq.config.cables.breaking_strength_n)
+    out = cable_warnings(eq.tension_per_cable_n, eq.config.cables.breaking_strength_n)
     n_slack = eq.n_slack_elements
     if n_slack:
         out.append(f"{n_slack} slack element(s) at equilibrium (tension <= 0): the cable shape is not physical")

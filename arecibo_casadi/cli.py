@@ -82,6 +82,11 @@ def add_config_arguments(parser: argparse.ArgumentParser, *, wind: bool = True) 
     g.add_argument("--keff", type=_keff, metavar="N_PER_M|rigid", help="override the tower stiffness")
     g.add_argument("--tower-top-model", choices=["closed_form", "exact"], help="tower-top balance (closed_form)")
     g.add_argument("--cable-drag-law", choices=["ablow_schechter", "cross_flow"], help="cable drag law")
+    g.add_argument(
+        "--cable-damping-law",
+        choices=["thesis", "material", "literal"],
+        help="element dashpot: thesis (errata 3), material (converges with --elements), literal (eq. 3.11 as printed)",
+    )
     if wind:
         g.add_argument("--wind-speed", type=float, default=0.0, metavar="M_S", help="steady wind speed (default 0)")
         g.add_argument(
@@ -102,6 +107,7 @@ def config_from_args(args: argparse.Namespace) -> AreciboConfig:
         "keff": "towers.k_eff_n_per_m",
         "tower_top_model": "tower_top_model",
         "cable_drag_law": "aero.cable_drag_law",
+        "cable_damping_law": "cables.damping_law",
     }
     material = getattr(args, "cable_material", None)
     if material is not None:
@@ -276,7 +282,9 @@ def _print_equilibrium_table(s: dict) -> None:
         ("error out of focal plane [m]", f"{s['error_out_fp_m']:.4e}"),
         ("tower-top deflection T1..T3 [m]", vec(s["tower_top_deflection_m"], ".5f")),
         ("first-element tension T1..T3 [N]", vec(s["first_element_tension_N"], ".4e")),
-        ("tension per real cable T1..T3 [N]", vec(s["tension_per_cable_N"], ".4e")),
+        ("tower-top force T1..T3 [N]", vec(s["tower_top_tension_N"], ".4e")),
+        ("per real cable at the top T1..T3 [N]", vec(s["tension_per_cable_N"], ".4e")),
+        ("utilisation T1..T3 (of breaking)", vec(s["utilisation"], ".4f")),
         ("k_eff [N/m]", "rigid" if s["k_eff_N_per_m"] >= 1e19 else f"{s['k_eff_N_per_m']:.4e}"),
         ("residual (max, scaled)", f"{s['residual_norm']:.2e}"),
         ("iterations", f"{s['iterations']} ({s['method']})"),

@@ -6,7 +6,7 @@ valid range, before any CasADi graph is built. Thesis units (inches, tons) are
 converted in :mod:`arecibo_casadi.presets` only.
 
 Structural fields (``n_elements``, ``gregorian``, ``tower_top_model``,
-``cable_drag_law``, ``cable_drag_diameter``, ``k_eff_mode``) change the
+``cable_drag_law``, ``cable_drag_diameter``, ``k_eff_mode``, ``cables.damping_law``) change the
 CasADi graph; every other number becomes an entry of the CasADi parameter
 vector (:mod:`arecibo_casadi.model.parameters`), so one built system serves a
 whole sweep.
@@ -70,6 +70,9 @@ class CableConfig:
     drag_coefficient: float = 1.2
     #: minimum breaking strength of one real mainstay cable (table 7.5), N
     breaking_strength_n: float = 4.6439e6
+    #: the element dashpot: 'thesis' (errata 3, per-element critical form, platform damping falls as 1/N),
+    #: 'material' (Kelvin-Voigt, equal to the thesis at 5 elements, converges), 'literal' (eq. 3.11 as printed)
+    damping_law: Literal["thesis", "material", "literal"] = "thesis"
 
     def __post_init__(self):
         _check_int("cables.n_per_tower", self.n_per_tower, 1, 50)
@@ -81,6 +84,7 @@ class CableConfig:
         _check_range("cables.damping_ratio", self.damping_ratio, 0.0, 1.0, lo_open=False)
         _check_range("cables.drag_coefficient", self.drag_coefficient, 0.0, 10.0, lo_open=False)
         _check_range("cables.breaking_strength_n", self.breaking_strength_n, 0.0, None)
+        _check_choice("cables.damping_law", self.damping_law, ("thesis", "material", "literal"))
 
     @property
     def area_m2(self) -> float:

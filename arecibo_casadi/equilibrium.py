@@ -67,6 +67,10 @@ class Equilibrium:
     method: str = "newton"
     continuation_steps: int = 0
     extras: dict = field(default_factory=dict)
+    #: (3,) force of each lumped cable on its tower top: the first element's pull plus the half element lumped
+    #: there (N). It converges at second order in the element length; the first element's tension, half an
+    #: element below the top, at first order.
+    tower_top_tension_n: np.ndarray | None = None
 
     @property
     def state(self) -> np.ndarray:
@@ -84,12 +88,18 @@ class Equilibrium:
 
     @property
     def tension_per_cable_n(self) -> np.ndarray:
-        """First-element tension carried by one real main cable (equal strain), N."""
-        return self.first_element_tension_n * self.config.cables.single_cable_area_share
+        """Force at the tower top carried by one real main cable (its area share at equal strain), N."""
+        return self.tower_top_tension_n * self.config.cables.single_cable_area_share
 
     @property
     def max_tension_per_cable_n(self) -> float:
-        return float(self.tensions_n.max() * self.config.cables.single_cable_area_share)
+        """The largest per-real-cable force, at a tower top (the top carries the whole cable's weight), N."""
+        return float(self.tension_per_cable_n.max())
+
+    @property
+    def utilisation(self) -> np.ndarray:
+        """Per-real-cable force at each tower top over the minimum breaking strength (1 = at breaking)."""
+        return self.tension_per_cable_n / self.config.cables.breaking_strength_n
 
     @property
     def error_in_fp_m(self) -> float:
@@ -132,7 +142,9 @@ class Equilibrium:
             "error_out_fp_m": self.error_out_fp_m,
             "tower_top_deflection_m": self.tower_top_deflection_m.tolist(),
             "first_element_tension_N": self.first_element_tension_n.tolist(),
+            "tower_top_tension_N": self.tower_top_tension_n.tolist(),
             "tension_per_cable_N": self.tension_per_cable_n.tolist(),
+            "utilisation": self.utilisation.tolist(),
             "max_tension_per_cable_N": self.max_tension_per_cable_n,
             "k_eff_N_per_m": float(np.mean(self.k_eff_per_tower_n_per_m)),
             "k_eff_per_tower_N_per_m": self.k_eff_per_tower_n_per_m.tolist(),
@@ -324,6 +336,28 @@ def _continuation(structure, system, q_start, wp_start, wp_target, tol, max_iter
     return last[0], last[1], total_iter, steps
 
 
+#: the element count of the coarse solution that starts a fine one when Newton from the chords fails
+COARSE_ELEMENTS = 5
+
+
+def prolong(coarse: Equilibrium, n_elements: int) -> np.ndarray:
+    """q for ``n_elements`` per cable from a coarser equilibrium: each cable's polyline (tower top, nodes,
+    attachment point) resampled at N equal steps of its node index; the platform as it is."""
+    lay = StateLayout(n_elements)
+    q = np.zeros(lay.nq)
+    nc = coarse.config.n_elements
+    s_coarse = np.linspace(0.0, 1.0, nc + 1)
+    s_fine = np.linspace(0.0, 1.0, n_elements + 1)
+    for c in range(3):
+        pts = np.vstack([coarse.tower_top_positions_m[c], *coarse.node_positions_m[c], coarse.attachment_points_m[c]])
+        fine = np.column_stack([np.interp(s_fine, s_coarse, pts[:, k]) for k in range(3)])
+        for k in range(1, n_elements):
+            q[lay.node(c, k)] = fine[k]
+    q[lay.cm] = coarse.cm_position_m
+    q[lay.euler] = coarse.euler_rad
+    return q
+
+
 def _anchor_parameters(config: AreciboConfig) -> tuple[AreciboConfig, np.ndarray]:
     """The nominal configuration with ``config``'s structure: the start of a continuation."""
     from .presets import original
@@ -373,6 +407,30 @@ def solve_equilibrium(
 
     method, cont_steps = "newton", 0
     q, res, iters = _newton(structure, system, guess, wp, tol, max_iter)
+    if not res <= tol and calm and config.n_elements > COARSE_ELEMENTS:
+        # fine cables: start from the coarse solution, its nodes moved onto the fine chain (a Newton guess far
+        # better than the straight chords when the platform is light and the towers soft)
+        try:
+            coarse = solve_equilibrium(config.replace(n_elements=COARSE_ELEMENTS), CALM, tol=tol, max_iter=max_iter)
+        except ConvergenceError:
+            coarse = None
+        if coarse is not None:
+            q2, res2, it2 = _newton(structure, system, prolong(coarse, config.n_elements), wp, tol, max_iter)
+            iters += max(it2, 0)
+            if res2 <= tol:
+                q, res, method = q2, res2, "newton from the coarse solution"
+    if not res <= tol and calm and config.tower_top_model == "closed_form":
+        # the exact tower-top balance is better conditioned where the closed form's tower top moves far (soft
+        # towers, light platforms); its equilibrium lies within centimetres of the closed form's
+        try:
+            exact = solve_equilibrium(config.replace(tower_top_model="exact"), CALM, tol=tol, max_iter=max_iter)
+        except ConvergenceError:
+            exact = None
+        if exact is not None:
+            q4, res4, it4 = _newton(structure, system, exact.q, wp, tol, max_iter)
+            iters += max(it4, 0)
+            if res4 <= tol:
+                q, res, method = q4, res4, "newton from the exact tower-top solution"
     if not res <= tol:
         method = "continuation"
         if calm:
@@ -426,6 +484,7 @@ def _make_result(config, wind, system, q, p, res, iters, elapsed, reference, met
         reference_cm_m=np.asarray(ref_cm).copy(),
         method=method,
         continuation_steps=cont_steps,
+        tower_top_tension_n=np.asarray(out[7]).ravel(),
     )
 
 

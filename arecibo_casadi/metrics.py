@@ -9,7 +9,10 @@ Metrics, per output time (units in the names):
   ``pointing_accuracy_m`` = Z_cm tan(beta) (eq. 6.7);
 * ``cm_x_m`` ... ``psi_rad``: platform position and Z-Y-X Euler angles;
 * ``first_element_tension_t1_N`` ...: tension of the first element of each
-  lumped cable (section 6.3: the whole effective area);
+  lumped cable (section 6.3: the whole effective area), half an element below the
+  tower top; ``tower_top_tension_t1_N`` ...: the force of the lumped cable on its
+  tower top (first element plus the half element lumped there), which converges
+  at second order in the element length;
 * ``tower_deflection_t1_m`` ...: tower-top motion relative to the zero-wind
   equilibrium, positive toward the centre (section 6.3);
   ``tower_top_deflection_t1_m`` ...: from the zero-tension position (as in
@@ -47,6 +50,7 @@ INDICATOR_METRICS = (
     "theta_rad",
     "psi_rad",
     *(f"first_element_tension_{t}_N" for t in TOWERS),
+    *(f"tower_top_tension_{t}_N" for t in TOWERS),
     *(f"tower_deflection_{t}_m" for t in TOWERS),
 )
 
@@ -86,8 +90,10 @@ def time_series(structure: Structure, times, states, wind_velocity, p, reference
         "theta_rad": states[lay.euler.start + 1],
         "psi_rad": states[lay.euler.start + 2],
     }
+    top_force = np.asarray(out[7])  # (3, n)
     for c, t in enumerate(TOWERS):
         data[f"first_element_tension_{t}_N"] = tensions[c, 0, :]
+        data[f"tower_top_tension_{t}_N"] = top_force[c]
     for c, t in enumerate(TOWERS):
         data[f"tower_deflection_{t}_m"] = deflection[c] - reference.tower_top_deflection_m[c]
         data[f"tower_top_deflection_{t}_m"] = deflection[c]

@@ -44,6 +44,7 @@ CONFIG_FLAGS = {
     "--keff": ([], "rigid"),
     "--tower-top-model": ([], "exact"),
     "--cable-drag-law": ([], "cross_flow"),
+    "--cable-damping-law": ([], "material"),
     "--wind-speed": ([], "5"),
     "--wind-direction": (["--wind-speed", "5"], "30"),
 }

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from arecibo_casadi import original, solve_equilibrium, upgraded
-from arecibo_casadi.model.assemble import Structure, build_system, system_for
+from arecibo_casadi.model.assemble import system_for
 from arecibo_casadi.model.parameters import parameter_vector
 from arecibo_casadi.model.state import StateLayout
 
@@ -32,15 +32,25 @@ def test_jacobian_at_rest_is_finite():
 
 
 def test_one_graph_serves_every_configuration_of_a_structure():
-    """The system built for A, evaluated with B's parameters, equals a system built afresh for B."""
+    """The graph built for A, given B's parameters, carries B's physics: at B's equilibrium its tower tops hold B's
+    platform and cables, summed here from B's own numbers (815 t, 0.0289 m^2 of steel, table 6.3)."""
+    import math
+
     a, b = original(), upgraded().replace(**{"aero.gregorian": False})
     assert system_for(a) is system_for(b)
     eq_b = solve_equilibrium(b)
-    fresh = build_system.__wrapped__(Structure())  # bypass the cache
-    pb = parameter_vector(b)
-    x = eq_b.state + 1e-3 * np.sin(np.arange(eq_b.state.size))
-    w = np.array([7.0, 2.0, 0.0])
-    assert np.allclose(np.asarray(system_for(a).rhs(x, w, pb)), np.asarray(fresh.rhs(x, w, pb)), rtol=1e-13, atol=1e-12)
+    n = b.n_elements
+    area = 4 * math.pi * (3 * 0.0254) ** 2 / 4 + 2 * math.pi * (3.25 * 0.0254) ** 2 / 4  # eq. 6.12
+    element_mass = 7850.0 * area * (213.36 - 38.01) / n
+    weight = (815_000.0 + 3 * n * element_mass) * 9.81
+    held = 0.0
+    for c in range(3):
+        e1 = eq_b.node_positions_m[c, 0] - eq_b.tower_top_positions_m[c]
+        held += eq_b.tensions_n[c, 0] * (-e1[2] / np.linalg.norm(e1)) + 0.5 * element_mass * 9.81
+    assert held == pytest.approx(weight, rel=1e-9)
+    out = system_for(a).outputs(eq_b.state, np.zeros(3), parameter_vector(b))
+    assert float(out[5]) == pytest.approx(element_mass, rel=1e-12)
+    assert float(np.sum(np.asarray(out[7]))) == pytest.approx(float(np.sum(eq_b.tower_top_tension_n)), rel=1e-12)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])

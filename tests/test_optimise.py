@@ -35,8 +35,22 @@ def test_optimum_matches_brute_force(refs, weight):
     assert opt.objective == pytest.approx(opt.extras["objective_rootfinder"], rel=1e-8)
 
 
-def test_reference_radius_scores_one(refs):
-    assert evaluate(original(), AttachmentProblem(), 38.01, refs)["objective"] == pytest.approx(2.0, rel=1e-12)
+def test_references_are_the_rootfinders_worst_case_at_the_thesis_radius(refs):
+    """The objective's scales are the worst error and tilt over the directions at 38.01 m, computed here by the
+    rootfinder, and IPOPT (the equilibrium equations as constraints, a different path) pinned to 38.01 m scores
+    each term 1."""
+    from arecibo_casadi import SteadyWind, solve_equilibrium
+
+    eq0 = solve_equilibrium(original())
+    windy = [
+        solve_equilibrium(original(), SteadyWind(speed_m_s=10.0, direction_deg=d), reference=eq0) for d in (0, 30, 60)
+    ]
+    assert refs[0] == pytest.approx(max(w.error_in_fp_m for w in windy), rel=1e-9)
+    assert refs[1] == pytest.approx(max(w.tilt_rad for w in windy), rel=1e-9)
+    pinned = optimise_attachment(
+        original(), AttachmentProblem(radius_bounds_m=(38.01 - 1e-7, 38.01 + 1e-7)), references=refs
+    )
+    assert pinned.objective == pytest.approx(2.0, rel=1e-5)
 
 
 @pytest.mark.parametrize("radius", [25.0, 45.0])

@@ -107,8 +107,11 @@ def test_same_seed_same_run(eq0):
     a, b, c = run(3), run(3), run(4)
     np.testing.assert_array_equal(a.states, b.states)
     assert not np.allclose(a.states, c.states)
-    # the gusts reach the platform: in-plane error varies more than under the steady wind
-    assert a.indicators.loc["error_out_fp_m", "rms"] > 0
+    # the gusts reach the platform: the vertical gusts (sigma_w = sigma_u, von Karman) move it out of the focal
+    # plane far more than the steady wind's ramp does (measured 5.8 mm against 0.05 mm)
+    steady = simulate(original(), WindField(mean=WIND10), 10.0, integrator="rk4", reference=eq0)
+    assert a.indicators.loc["error_out_fp_m", "rms"] > 10 * steady.indicators.loc["error_out_fp_m", "rms"]
+    assert a.indicators.loc["error_in_fp_m", "rms"] > steady.indicators.loc["error_in_fp_m", "rms"]
 
 
 def test_chunked_run_equals_one_chunk(eq0):

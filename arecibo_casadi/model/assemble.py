@@ -10,7 +10,8 @@ parameter vector ``p`` (see :mod:`.parameters`):
 * ``static_residual(q, wp)``: the forces at rest scaled by the platform weight
   (moments also by the attachment radius), ``wp = [w; p]``, for rootfinders;
 * ``outputs(x, w, p)``: tower-top deflections and positions, element tensions,
-  attachment points, tilt;
+  attachment points, tilt, node and platform masses, and the force of each chain on its tower top (the first
+  element's pull plus the half element lumped there, N);
 * ``energy(x, p)``: kinetic and potential (gravity, cable strain, tower springs);
 * ``mass_matrix(p)``: the constant mass matrix of the velocity equations
   (node masses, platform mass, body inertia tensor), so that M vdot = F.
@@ -40,6 +41,7 @@ class Structure:
     gregorian: bool = False
     tower_top_model: str = "closed_form"
     cable_drag_law: str = "ablow_schechter"
+    cable_damping_law: str = "thesis"
 
 
 def structure_of(config: AreciboConfig) -> Structure:
@@ -48,6 +50,7 @@ def structure_of(config: AreciboConfig) -> Structure:
         gregorian=config.aero.gregorian,
         tower_top_model=config.tower_top_model,
         cable_drag_law=config.aero.cable_drag_law,
+        cable_damping_law=config.cables.damping_law,
     )
 
 
@@ -84,8 +87,14 @@ def _expressions(q, v, w, p, s: Structure):
     l_u = P.tower_radius_m - P.attach_radius_m  # eq. 3.6
     l_e = l_u / n  # eq. 3.7
     m_e = P.cable_density_kg_m3 * P.cable_area_m2 * l_e  # eq. 3.12
-    damping = cables.element_damping_coefficient(
-        P.cable_damping_ratio, P.cable_area_m2, P.cable_modulus_pa, P.cable_density_kg_m3
+    damping, damping_per_tension = cables.damping_terms(
+        s.cable_damping_law,
+        n,
+        P.cable_damping_ratio,
+        P.cable_area_m2,
+        P.cable_modulus_pa,
+        P.cable_density_kg_m3,
+        g,
     )
     k_drag = 0.5 * P.air_density_kg_m3 * P.cable_cd * P.cable_drag_diameter_m * l_e  # eq. 3.15
     k_eff = (P.k_eff_t1_n_per_m, P.k_eff_t2_n_per_m, P.k_eff_t3_n_per_m)
@@ -105,7 +114,7 @@ def _expressions(q, v, w, p, s: Structure):
     node_force = [None] * lay.n_nodes
     platform_force = ca.SX.zeros(3)
     moment_body = ca.SX.zeros(3)
-    tensions, deflections, tops, attach_inertial = [], [], [], []
+    tensions, deflections, tops, attach_inertial, top_forces = [], [], [], [], []
     strain_energy = 0
     gravity_energy = 0
     kinetic = 0
@@ -141,6 +150,7 @@ def _expressions(q, v, w, p, s: Structure):
                 ea=ea,
                 l_e=l_e,
                 damping=damping,
+                damping_per_tension=damping_per_tension,
                 k_drag=k_drag,
                 drag_law=s.cable_drag_law,
                 eps=eps,
@@ -151,6 +161,8 @@ def _expressions(q, v, w, p, s: Structure):
             share = 0.5 * (el.drag + m_e * gvec)  # eq. 3.18: half to each end
             loads[i - 1] += pull + share
             loads[i] += -pull + share
+        # the force the chain puts on its tower top: the first element's pull plus the half element lumped there
+        top_forces.append(ca.norm_2(loads[0]))
         for k in range(1, n):
             node_force[c * (n - 1) + (k - 1)] = loads[k]
             gravity_energy += m_e * g * pos[k][2]
@@ -198,6 +210,7 @@ def _expressions(q, v, w, p, s: Structure):
         qdot=qdot,
         vdot=vdot,
         tensions=ca.vertcat(*tensions),
+        top_forces=ca.vertcat(*top_forces),
         deflections=ca.vertcat(*deflections),
         tops=ca.vertcat(*tops),
         attach=ca.vertcat(*attach_inertial),
@@ -248,9 +261,27 @@ def build_system(structure: Structure) -> System:
     outputs = ca.Function(
         "outputs",
         [x, w, p],
-        [ex["deflections"], ex["tops"], ex["tensions"], ex["attach"], ex["tilt"], ex["node_mass"], ex["platform_mass"]],
+        [
+            ex["deflections"],
+            ex["tops"],
+            ex["tensions"],
+            ex["attach"],
+            ex["tilt"],
+            ex["node_mass"],
+            ex["platform_mass"],
+            ex["top_forces"],
+        ],
         ["x", "w", "p"],
-        ["tower_deflection", "tower_tops", "tensions", "attach_points", "tilt", "node_mass", "platform_mass"],
+        [
+            "tower_deflection",
+            "tower_tops",
+            "tensions",
+            "attach_points",
+            "tilt",
+            "node_mass",
+            "platform_mass",
+            "tower_top_force",
+        ],
     )
     energy = ca.Function("energy", [x, p], [ex["kinetic"], ex["potential"]], ["x", "p"], ["kinetic", "potential"])
     # mass matrix of the velocity equations (the masses and the inertia do not depend on the state)

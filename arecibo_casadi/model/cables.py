@@ -16,6 +16,11 @@ import casadi as ca
 
 from .aero import cable_element_drag
 
+#: the damping laws of an element's dashpot (``cables.damping_law``; docs/model.md E3, N21)
+DAMPING_LAWS = ("thesis", "material", "literal")
+#: the element count at which the material law is calibrated to equal the thesis's (the thesis ran 5)
+MATERIAL_CALIBRATION_ELEMENTS = 5
+
 
 def element_damping_coefficient(damping_ratio, area, modulus, density):
     """C = 2 xi sqrt(m_e E A / l_u) = 2 xi A sqrt(rho E), N s/m (errata 3).
@@ -24,6 +29,27 @@ def element_damping_coefficient(damping_ratio, area, modulus, density):
     l_u cancels, so C does not depend on the discretisation.
     """
     return 2.0 * damping_ratio * area * ca.sqrt(density * modulus)
+
+
+def damping_terms(law: str, n_elements: int, damping_ratio, area, modulus, density, gravity):
+    """(C0, C1) of an element's dashpot C = C0 + C1 T, with T its elastic tension (N s/m and s/m).
+
+    * ``thesis``: C = 2 xi A sqrt(rho E) per element (errata 3). Dashpots in series: the cable's damping, and the
+      platform modes', falls as 1/N when the cable is refined.
+    * ``material``: a Kelvin-Voigt (strain-rate) material, stress = E (eps + tau d eps/dt): the element's C = E A
+      tau / l_e grows with N, so the cable's damping converges. tau is set so that C equals the thesis's at
+      N = 5 (the thesis's own discretisation): C = 2 xi A sqrt(rho E) N / 5.
+    * ``literal``: eq. 3.11 as printed, C = 2 xi sqrt(T A E eps / g) = 2 xi T / sqrt(g) numerically (T = E A eps):
+      a tension-proportional damping whose units are not N s/m (errata 3).
+    """
+    c_thesis = element_damping_coefficient(damping_ratio, area, modulus, density)
+    if law == "thesis":
+        return c_thesis, 0.0
+    if law == "material":
+        return c_thesis * (n_elements / MATERIAL_CALIBRATION_ELEMENTS), 0.0
+    if law == "literal":
+        return 0.0, 2.0 * damping_ratio / ca.sqrt(gravity)
+    raise ValueError(f"unknown damping law {law!r}")
 
 
 @dataclass(frozen=True)
@@ -37,8 +63,11 @@ class ElementResult:
     length: ca.SX  #: stretched length (m)
 
 
-def element(ra, rb, va, vb, air, *, ea, l_e, damping, k_drag, drag_law, eps) -> ElementResult:
-    """Forces of one element between points a and b (positions, velocities in m, m/s)."""
+def element(ra, rb, va, vb, air, *, ea, l_e, damping, k_drag, drag_law, eps, damping_per_tension=0.0) -> ElementResult:
+    """Forces of one element between points a and b (positions, velocities in m, m/s).
+
+    The dashpot's coefficient is ``damping + damping_per_tension * T`` (see :func:`damping_terms`).
+    """
     d = rb - ra
     length = ca.sqrt(ca.dot(d, d))
     e = d / length
@@ -46,7 +75,7 @@ def element(ra, rb, va, vb, air, *, ea, l_e, damping, k_drag, drag_law, eps) -> 
     taut = strain > 0
     tension = ca.if_else(taut, ea * strain, 0.0)
     rate = ca.dot(vb - va, e)
-    axial = ca.if_else(taut, ea * strain + damping * rate, 0.0)
+    axial = ca.if_else(taut, ea * strain + (damping + damping_per_tension * tension) * rate, 0.0)
     u = air - 0.5 * (va + vb)
     drag = cable_element_drag(u, e, k_drag, drag_law, eps)
     return ElementResult(tension, axial, e, drag, length)

@@ -99,11 +99,11 @@ class Simulation:
 
     @property
     def warnings(self) -> list[str]:
-        """A real cable above its breaking strength at any output time (the peak of the first element)."""
+        """A real cable above its breaking strength at any output time (the peak force at its tower top)."""
         from ..checks import cable_warnings
 
         share = self.config.cables.single_cable_area_share
-        peaks = [self.frame[f"first_element_tension_t{c}_N"].max() * share for c in (1, 2, 3)]
+        peaks = [self.frame[f"tower_top_tension_t{c}_N"].max() * share for c in (1, 2, 3)]
         return cable_warnings(peaks, self.config.cables.breaking_strength_n, when=" at its peak")
 
     def save(self, out_dir: str | Path, fmt: str = "csv") -> list[Path]:

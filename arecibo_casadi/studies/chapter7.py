@@ -12,9 +12,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from ..report import markdown_table  # noqa: E402
+from ..report import at_most, markdown_table, within  # noqa: E402
 from ..sweep import preset_where_missing  # noqa: E402
-from .chapter6 import _finish, _header, _start, _sweep  # noqa: E402
+from .chapter6 import THESIS_NUMBER_TOL, _finish, _header, _start, _sweep  # noqa: E402
 
 #: (variable, column, values, tests) of table 7.1; 10 m/s toward 0 deg unless the variable is the speed
 VARIABLES = [
@@ -42,6 +42,11 @@ THESIS_7_7 = {
     "Using Plasma Rope": ("Increases", "Increases", "Increases", "Decreases", "Constant"),
 }
 COLUMNS_7_7 = ("error_in_fp", "error_out_fp", "tilt", "tension_per_cable", "tower_deflection")
+#: changes the thesis's text quotes (section, from-to): error in the focal plane, m
+THESIS_CHANGES = {
+    "cables.n_per_tower": (-0.8e-3, (3, 7), "section 7.2, tests 46-50"),
+    "tower_radius_m": (0.5e-3, (150, 270), "section 7.3, tests 51-55"),
+}
 #: relative change (last minus first, over the mean magnitude) below which a trend is called constant
 CONSTANT_BAND = 0.05
 
@@ -75,7 +80,7 @@ def _figures(res: pd.DataFrame) -> pd.DataFrame:
             "error_in_fp": res.error_in_fp_m_avg,
             "error_out_fp": res.error_out_fp_m_avg,
             "tilt": res.tilt_rad_avg,
-            "tension_per_cable": res.first_element_tension_t1_N_avg * res.tension_share_per_cable,
+            "tension_per_cable": res.tower_top_tension_t1_N_avg * res.tension_share_per_cable,
             "tower_deflection": res[[f"tower_deflection_t{c}_m_avg" for c in (1, 2, 3)]].abs().max(axis=1),
         }
     )
@@ -117,6 +122,14 @@ def main(argv=None) -> int:
             markdown_table(table, ".4g"),
             "",
         ]
+        if column in THESIS_CHANGES:
+            quoted, (lo, hi), where = THESIS_CHANGES[column]
+            change = float(f.error_in_fp.iloc[-1] - f.error_in_fp.iloc[0])
+            sections += [
+                f"Thesis ({where}): from {lo:g} to {hi:g} the error in the focal plane changes by {1e3 * quoted:+.2g} mm. "
+                f"Ours: {1e3 * change:+.3g} mm; {within(change, quoted, THESIS_NUMBER_TOL)}.",
+                "",
+            ]
         if column == "towers.n_backstay":
             rigid = res[(res.variable == variable) & res["towers.k_eff_n_per_m"].notna()]
             rf = _figures(rigid)
@@ -170,6 +183,9 @@ def main(argv=None) -> int:
                 {"variable": variable, "quantity": c, "thesis": t, "ours": m, "agree": "yes" if agree else "no"}
             )
     cmp = pd.DataFrame(rows)
+    peak_defl = res[[f"tower_deflection_t{c}_m_peak" for c in (1, 2, 3)]].abs().max(axis=1)
+    peak_row = res.loc[peak_defl.idxmax()]
+    peak_test = "?" if pd.isna(peak_row.test) else int(peak_row.test)
     cmp.to_csv(out / "table_7_7.csv", index=False)
     n_agree = int((cmp.agree == "yes").sum())
     md = _header(
@@ -189,8 +205,10 @@ def main(argv=None) -> int:
         "",
         "Where we disagree, the numbers are in the sections below. The error out of the focal plane is at most "
         f"{1e3 * figs.error_out_fp.abs().max():.3g} mm in every case: the thesis called its trends constant "
-        "(insignificant); by our relative rule they are not constant, but none matters for the telescope. The wind-induced tower-top motion is at most "
-        f"{1e3 * figs.tower_deflection.max():.3g} mm in every case.",
+        "(insignificant); by our relative rule they are not constant, but none matters for the telescope. The wind-induced tower-top motion, "
+        f"averaged over the 70 s, is at most {1e3 * figs.tower_deflection.max():.3g} mm in every case; its peak (the largest "
+        f"sample of the three towers) is {1e3 * peak_defl.max():.3g} mm, in test {peak_test}, against the 50.8 mm "
+        f"limit of the optimisation ({at_most(1e3 * peak_defl.max(), 50.8, 'peak tower-top motion in mm')}).",
         "",
         "![sensitivity](sensitivity.png)",
         "",

@@ -130,6 +130,9 @@ def main(argv: list[str] | None = None) -> int:
     kdf = pd.DataFrame(k_rows, columns=["quantity", "thesis", "ours"])
     kdf["difference_%"] = 100 * (kdf["ours"] / kdf["thesis"] - 1)
     kdf.to_csv(out / "k_eff.csv", index=False)
+    stiff = tower_stiffness(o.towers)
+    ratios = np.array(stiff.k_backstay_n_per_m) / np.array(stiff.k_tower_n_per_m)
+    ratio_lo, ratio_hi = float(ratios.min()), float(ratios.max())
     md += [
         "## Effective tower stiffness (section 4.3, table 7.3)",
         "",
@@ -138,7 +141,8 @@ def main(argv: list[str] | None = None) -> int:
         "The table 7.3 row for 5 backstays is printed 1.335E+03; we read 1.335E+07 (errata 9) and match it. Table 7.3's"
         " 0-backstay row (the tower alone) is reproduced by table 4.2's I = 2.64 m^4, which is why the code keeps it;"
         " the T4 example's 4.57e5 N/m implies I = 2.70 m^4 (2 % off), and eq. 4.1 with the table's H and B gives 3.60"
-        " m^4 (errata 17). The tower part is two orders below the backstays, so the choice moves k_eff by under 1 %."
+        f" m^4 (errata 17). The backstays are {ratio_lo:.0f} to {ratio_hi:.0f} times stiffer than the towers (the"
+        " thesis: two orders of magnitude), so the choice moves k_eff by under 1 %."
         " The upgraded value differs by 0.3 %: with the auxiliary backstays on the main backstays' geometry we get"
         f" {ku:.4e} N/m; the thesis does not say what geometry it gave them.",
         "",

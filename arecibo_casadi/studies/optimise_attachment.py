@@ -229,7 +229,7 @@ def main(argv: list[str] | None = None) -> int:
         "",
         markdown_table(front, ".5g"),
         "",
-        "### The thesis's radii on it (rootfinder; the thesis ran them as 70 s averages, tests 70-73)",
+        "### The thesis's radii on it (rootfinder; the thesis ran them as 70 s averages, tests 69-72)",
         "",
         markdown_table(thesis_rows, ".5g"),
         "",
