@@ -22,9 +22,15 @@ from pathlib import Path
 
 import pandas as pd
 
-from arecibo_casadi.studies.chapter6 import cases_turbulence, cases_upgraded, cases_wind_direction, cases_wind_speed
+from arecibo_casadi.studies.chapter6 import (
+    TURBULENCE_HARMONICS,
+    cases_turbulence,
+    cases_upgraded,
+    cases_wind_direction,
+    cases_wind_speed,
+)
 from arecibo_casadi.studies.chapter7 import cases_sensitivity
-from arecibo_casadi.sweep import case_key, case_spec, run_sweep
+from arecibo_casadi.sweep import case_key, case_spec, preset_where_missing, run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -37,7 +43,8 @@ def matrix(quick: bool) -> pd.DataFrame:
         cases_upgraded(quick),
         cases_sensitivity(quick),
     ]
-    cases = pd.concat(tables, ignore_index=True)
+    # the tables set different configuration columns: a missing entry is the preset's value (None), not a NaN
+    cases = preset_where_missing(pd.concat(tables, ignore_index=True))
     cases["key"] = [case_key(case_spec(r)) for r in cases.to_dict(orient="records")]
     return cases.drop_duplicates("key").drop(columns="key").reset_index(drop=True)
 
@@ -60,6 +67,24 @@ def main(argv=None) -> int:
             case_s = res.case_wall_time_s.sum()
         print(f"workers={workers}: {times[workers]:.1f} s wall, {case_s:.1f} s summed over cases, {failed} failed")
     speedup = times[1] / times[cores]
+    # the turbulent cases with the study's gust harmonics against the generator's defaults, side by side
+    turbulent = cases_turbulence(args.quick)
+    turbulent = turbulent[turbulent.turbulence_intensity.notna()].reset_index(drop=True)
+    harmonics = {}
+    for label, setting in (
+        (
+            "{n_harmonics} up to {max_frequency_hz:g} Hz (the study's)".format(**TURBULENCE_HARMONICS),
+            TURBULENCE_HARMONICS,
+        ),
+        ("200 up to 2 Hz (the generator's defaults)", {"n_harmonics": 200, "max_frequency_hz": 2.0}),
+    ):
+        run = turbulent.assign(**setting)
+        with tempfile.TemporaryDirectory() as cache:
+            t0 = time.perf_counter()
+            run_sweep(run, workers=1, cache_dir=cache, progress=False)
+            harmonics[label] = time.perf_counter() - t0
+        print(f"turbulent cases, {label}: {harmonics[label]:.1f} s on one worker")
+    (_, t_study), (_, t_default) = harmonics.items()
     print(f"speed-up {speedup:.2f} on {cores} workers; goal: full matrix under 30 s")
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "benchmark_sweep.md").write_text(
@@ -78,6 +103,14 @@ def main(argv=None) -> int:
                 "",
                 f"Speed-up {speedup:.2f} on {cores} workers. Goal: under 30 s; "
                 + ("met." if times[cores] < 30 else f"missed by {times[cores] - 30:.1f} s."),
+                "",
+                f"The {len(turbulent)} turbulent cases on one worker, side by side in the same run:",
+                "",
+                "| gust harmonics | wall time [s] |",
+                "|---|---|",
+                *[f"| {label} | {t:.1f} |" for label, t in harmonics.items()],
+                "",
+                f"The study's setting costs {t_study / t_default:.2f} of the defaults'.",
                 "",
             ]
         )
