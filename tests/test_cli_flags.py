@@ -260,3 +260,20 @@ def test_out_and_format_write_the_files(tmp_path, capsys):
     assert summary["provenance"]["settings"]["duration_s"] == 2.0
     assert cli.main(["modal", "--out", str(tmp_path / "m"), "--modes", "2"]) == 0
     assert (tmp_path / "m" / "modes.csv").stat().st_size > 0 and (tmp_path / "m" / "mode_shapes.png").exists()
+
+
+@pytest.mark.parametrize("bad", ["nan", "abc", ""])
+@pytest.mark.parametrize("command", sorted(FLAGS))
+def test_every_valued_flag_refuses_a_bad_value_in_one_line(capsys, command, bad):
+    """As a new user would try: every flag that takes a value, given nan, text or nothing, exits 2 with one line
+    and no traceback, before anything is computed (folders excepted: 'nan' is a valid folder name)."""
+    sub = _subparsers(cli.build_parser())[command]
+    for action in sub._actions:
+        if not action.option_strings or action.dest in ("help", "out") or action.nargs == 0:
+            continue
+        flag = max(action.option_strings, key=len)
+        needs, _, _ = FLAGS[command][flag]
+        code = cli.main(BASE[command] + needs + [flag, bad])
+        err = capsys.readouterr().err.strip()
+        assert code == 2, (command, flag, bad, err)
+        assert len(err.splitlines()) == 1 and "Traceback" not in err, (command, flag, bad, err)
