@@ -568,8 +568,32 @@ def cmd_optimise(args) -> int:
     return 0
 
 
+#: the options only the sweep studies take, and whether each takes a value
+SWEEP_OPTIONS = {
+    "--workers": True,
+    "--scheduler": True,
+    "--scheduler-timeout": True,
+    "--cache-dir": True,
+    "--keep-going": False,
+}
+
+
+def _without_sweep_options(argv: list[str]) -> list[str]:
+    out, skip = [], False
+    for a in argv:
+        if skip:
+            skip = False
+            continue
+        name = a.split("=", 1)[0]
+        if name in SWEEP_OPTIONS:
+            skip = SWEEP_OPTIONS[name] and "=" not in a
+            continue
+        out.append(a)
+    return out
+
+
 def cmd_study(args) -> int:
-    from .studies import ALL, STUDIES, run_study
+    from .studies import ALL, STUDIES, SWEEP_STUDIES, run_study
 
     if args.name == "status":
         return _study_status(args.rest)
@@ -585,11 +609,16 @@ def cmd_study(args) -> int:
             raise ConfigError("study", name, "one of list, all, " + ", ".join(STUDIES))
     rest = list(args.rest)
     if args.name == "all" and any(a in ("-h", "--help") for a in rest):
-        print("arecibo study all [--quick] [--out DIR] [--workers N] [--scheduler ADDRESS] [--cache-dir DIR]")
+        print(
+            "arecibo study all [--quick] [--out DIR] [--workers N] [--scheduler ADDRESS] [--cache-dir DIR] "
+            "[--keep-going]: the sweep options reach the sweep studies only"
+        )
         return 0
     worst = 0
     for name in names:
-        code = run_study(name, rest)
+        # `study all`: the sweep engine's options go to the studies that sweep, the common ones to every study
+        args_for = rest if args.name != "all" or name in SWEEP_STUDIES else _without_sweep_options(rest)
+        code = run_study(name, args_for)
         if code and code != 7:
             return code
         worst = max(worst, code)

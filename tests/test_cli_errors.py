@@ -366,3 +366,13 @@ def test_study_writes_to_its_own_folder_and_removes_stale_files(tmp_path, monkey
     assert "replacing" in out and "removed 1 stale: old_figure.png" in out
     assert not stale.exists() and other.exists()
     assert manifest["code_fingerprint"] and "arecibo study wind_direction" in manifest["command"]
+
+
+def test_study_all_passes_sweep_options_to_the_sweep_studies_only(monkeypatch):
+    import arecibo_casadi.studies as studies
+
+    seen = {}
+    monkeypatch.setattr(studies, "run_study", lambda name, argv: seen.setdefault(name, argv) and 0)
+    assert cli.main(["study", "all", "--quick", "--workers", "2", "--cache-dir", "c", "--keep-going"]) == 0
+    assert seen["settle"] == ["--quick"] and seen["cases"] == ["--quick"]
+    assert seen["wind_speed"] == ["--quick", "--workers", "2", "--cache-dir", "c", "--keep-going"]
