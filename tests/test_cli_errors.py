@@ -72,7 +72,8 @@ def test_exit_1_is_a_bug_with_its_traceback():
         (["study", "modal", "--workers", "2"], "unrecognized arguments: --workers"),
     ],
 )
-def test_exit_2_bad_input_is_one_line(capsys, argv, needle):
+def test_exit_2_bad_input_is_one_line(capsys, tmp_path, monkeypatch, argv, needle):
+    monkeypatch.chdir(tmp_path)  # a study refused after its folder check leaves an empty arecibo-results/NAME
     assert cli.main(argv) == 2
     assert needle in _one_line(capsys.readouterr().err)
 
