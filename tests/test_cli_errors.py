@@ -377,3 +377,9 @@ def test_study_all_passes_sweep_options_to_the_sweep_studies_only(monkeypatch):
     assert cli.main(["study", "all", "--quick", "--workers", "2", "--cache-dir", "c", "--keep-going"]) == 0
     assert seen["settle"] == ["--quick"] and seen["cases"] == ["--quick"]
     assert seen["wind_speed"] == ["--quick", "--workers", "2", "--cache-dir", "c", "--keep-going"]
+
+
+def test_jit_without_a_compiler_is_one_line(monkeypatch, capsys):
+    monkeypatch.setattr(cli.shutil, "which", lambda name: None)
+    assert cli.main(["simulate", "--integrator", "rk4", "--jit", "--duration", "1"]) == 2
+    assert "no C compiler" in _one_line(capsys.readouterr().err)
