@@ -233,3 +233,26 @@ def test_tower_top_force_converges_at_second_order():
     assert order(top[1:]) == pytest.approx(2.0, abs=0.15)
     assert order(first[1:]) == pytest.approx(1.0, abs=0.15)
     assert abs(top[-1] - top[-2]) < abs(first[-1] - first[-2]) / 10
+
+
+def test_elastic_towers_add_the_tower_top_dashpot_term():
+    """docs/model.md N22, held here: with elastic towers the heave damping is 1.76 times the series-dashpot
+    estimate with the tower spring in series (elongation per metre of heave sin(beta) k_t' / (k_t' + k_c)), because
+    the first element's dashpot reacts on the massless tower top, which neither tower-top balance holds; with rigid
+    towers the two agree (test_chain_damping_of_heave_against_the_series_dashpots)."""
+    from arecibo_casadi.modal import modal_analysis
+
+    for model in ("closed_form", "exact"):
+        cfg = original().replace(tower_top_model=model)
+        modes = modal_analysis(cfg)
+        heave = modes.table[modes.table.label == "heave"].iloc[0]
+        eq = modes.equilibrium
+        c_vertical, cable_mass = _heave_damping_estimate(eq)
+        d = eq.attachment_points_m[0] - eq.tower_top_positions_m[0]
+        length = float(np.linalg.norm(d))
+        cos_b = math.hypot(d[0], d[1]) / length
+        k_c = cfg.cables.area_m2 * cfg.cables.youngs_modulus_pa / length
+        k_t = eq.k_eff_per_tower_n_per_m[0] / cos_b**2
+        estimate = c_vertical * (k_t / (k_t + k_c)) ** 2 / (2 * (cfg.platform.mass_kg + cable_mass))
+        estimate /= 2 * math.pi * heave.frequency_hz
+        assert heave.damping_ratio / estimate == pytest.approx(1.76, abs=0.03), model
