@@ -276,8 +276,8 @@ def _refuse_step(args):
 
 
 def _refuse_jit(args):
-    if args.integrator not in ("rk4", "radau5"):
-        return f"only rk4 and radau5 are compiled, not {args.integrator}"
+    if args.integrator not in ("rk4", "radau5", "radau5-adaptive"):
+        return f"only rk4, radau5 and radau5-adaptive are compiled, not {args.integrator}"
     if shutil.which("gcc") is None:
         return "no C compiler (gcc) on this machine's PATH"
     return None
@@ -1043,7 +1043,12 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument(
         "--max-order", type=int, help="maximum order (CVODES, IDAS; left out: the solver's, 5 for BDF, 12 for Adams)"
     )
-    g.add_argument("--jit", action="store_true", help="compile the rk4 step or radau5 stages to C (seconds, once)")
+    g.add_argument(
+        "--jit",
+        action="store_true",
+        help="compile to C (seconds, once per model shape): the rk4 step, the radau5 stages, or the "
+        "whole radau5-adaptive loop (10-30x faster; kept in the on-disk cache)",
+    )
     g = p_si.add_argument_group("cable failures (issue 14; docs/model.md N30)")
     g.add_argument(
         "--break-cable",

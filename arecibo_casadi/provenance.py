@@ -24,13 +24,15 @@ PACKAGE_DIR = Path(__file__).resolve().parent
 
 @functools.lru_cache(maxsize=4)
 def code_fingerprint(package_dir: Path = PACKAGE_DIR) -> str:
-    """sha256 (16 hex digits) of every Python source of the package: it changes with any change to the code.
+    """sha256 (16 hex digits) of every source of the package (Python, and the C of the compiled solver loop): it
+    changes with any change to the code.
 
     The model, the solvers and the studies are all in the package, so one fingerprint covers whatever computed a
     result (a cached case, a report).
     """
     h = hashlib.sha256()
-    for path in sorted(Path(package_dir).rglob("*.py")):
+    sources = [*Path(package_dir).rglob("*.py"), *Path(package_dir).rglob("*.c")]
+    for path in sorted(sources, key=lambda q: q.relative_to(package_dir).as_posix()):
         h.update(path.relative_to(package_dir).as_posix().encode())
         h.update(b"\0")
         h.update(path.read_bytes())

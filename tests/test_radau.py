@@ -4,6 +4,9 @@ The adaptive solver (``radau5-adaptive``, :class:`AdaptiveRadau`) takes any CasA
 Jacobian: its error falls in proportion to the tolerance on Van der Pol (eps = 1e-3, stiff), it keeps Robertson's
 conservation law and agrees with scipy's Radau, it is exact to its tolerance on a linear oscillator, its rejection and
 Newton-failure paths are driven, and it runs the 20-element release the fixed-step radau5 cannot start.
+
+Every textbook test runs both implementations: the Python reference and :class:`CompiledRadau` (its loop in C, the
+``jit`` of radau5-adaptive), which must also take the very same steps as the reference.
 """
 
 from __future__ import annotations
@@ -14,6 +17,10 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from arecibo_casadi.simulate.radau import A, AdaptiveRadau, C
+from arecibo_casadi.simulate.radau_compiled import CompiledRadau, compiler
+
+_needs_cc = pytest.mark.skipif(compiler() is None, reason="no C compiler")
+SOLVERS = [AdaptiveRadau, pytest.param(CompiledRadau, marks=_needs_cc)]
 
 
 def _functions(expr, x, t, p):
@@ -36,7 +43,8 @@ def _vdp():
     return _functions(ca.vertcat(x[1], ((1 - x[0] ** 2) * x[1] - x[0]) / p), x, t, p)
 
 
-def test_van_der_pol_error_is_proportional_to_the_tolerance():
+@pytest.mark.parametrize("solver_class", SOLVERS)
+def test_van_der_pol_error_is_proportional_to_the_tolerance(solver_class):
     ode, jac = _vdp()
     times = np.linspace(0.2, 2.0, 10)
     ref = solve_ivp(
@@ -51,7 +59,7 @@ def test_van_der_pol_error_is_proportional_to_the_tolerance():
     ).y
     errors, stats = [], []
     for tol in (1e-4, 1e-6, 1e-8):
-        solver = AdaptiveRadau(ode, jac, 1e-3, rtol=tol, atol=tol)
+        solver = solver_class(ode, jac, 1e-3, rtol=tol, atol=tol)
         errors.append(np.max(np.abs(solver.integrate(np.array([2.0, 0.0]), 0.0, times) - ref)))
         stats.append(solver.stats)
         assert 0.05 * tol < errors[-1] < 20 * tol, (tol, errors[-1])
@@ -60,14 +68,15 @@ def test_van_der_pol_error_is_proportional_to_the_tolerance():
     assert stats[2]["n_jac"] < stats[2]["n_accepted"]  # the Jacobian is kept across steps
 
 
-def test_robertson_keeps_its_conservation_law_and_agrees_with_scipy():
+@pytest.mark.parametrize("solver_class", SOLVERS)
+def test_robertson_keeps_its_conservation_law_and_agrees_with_scipy(solver_class):
     x, t, p = ca.SX.sym("x", 3), ca.SX.sym("t"), ca.SX.sym("p", 3)
     k1, k2, k3 = p[0], p[1], p[2]
     f = ca.vertcat(-k1 * x[0] + k3 * x[1] * x[2], k1 * x[0] - k3 * x[1] * x[2] - k2 * x[1] ** 2, k2 * x[1] ** 2)
     ode, jac = _functions(f, x, t, p)
     k = np.array([0.04, 3e7, 1e4])
     times = np.array([1e-3, 1e-1, 1.0, 10.0, 100.0])
-    solver = AdaptiveRadau(ode, jac, k, rtol=1e-8, atol=1e-12)
+    solver = solver_class(ode, jac, k, rtol=1e-8, atol=1e-12)
     ours = solver.integrate(np.array([1.0, 0.0, 0.0]), 0.0, times)
     ref = solve_ivp(
         lambda tt, y: np.asarray(ode(y, tt, k)).ravel(),
@@ -83,12 +92,13 @@ def test_robertson_keeps_its_conservation_law_and_agrees_with_scipy():
     assert np.max(np.abs(ours - ref) / (1e-10 + np.abs(ref))) < 1e-5
 
 
-def test_a_linear_oscillator_is_exact_to_the_tolerance():
+@pytest.mark.parametrize("solver_class", SOLVERS)
+def test_a_linear_oscillator_is_exact_to_the_tolerance(solver_class):
     x, t, p = ca.SX.sym("x", 2), ca.SX.sym("t"), ca.SX.sym("p")
     ode, jac = _functions(ca.vertcat(x[1], -(p**2) * x[0]), x, t, p)
     w = 2 * np.pi * 0.4
     times = np.linspace(0.5, 20.0, 40)
-    solver = AdaptiveRadau(ode, jac, w, rtol=1e-8, atol=1e-10)
+    solver = solver_class(ode, jac, w, rtol=1e-8, atol=1e-10)
     ours = solver.integrate(np.array([1.0, 0.0]), 0.0, times)
     assert np.max(np.abs(ours[0] - np.cos(w * times))) < 2e-7
 
@@ -111,3 +121,100 @@ def test_the_20_element_release_runs_where_the_fixed_step_radau_cannot_start():
     assert run.stats["n_error_test_failures"] >= 0 and run.stats["n_steps"] > 0
     with pytest.raises(IntegrationError):
         simulate(cfg, CALM, 1.0, integrator="radau5", x0=x0, reference=eq)
+
+
+# --------------------------------------------------------------------------- the compiled loop (radau5_kernel.c)
+
+
+@_needs_cc
+@pytest.mark.parametrize("keep_step", [(1.0, 1.2), (0.8, 1.5)])
+def test_the_compiled_loop_takes_the_steps_of_the_python_reference(keep_step):
+    """Same decisions step by step (every counter equal), same states to round-off, on Van der Pol (stiff, with
+    rejections and Newton failures) at two step-keeping windows, in two chunks (the state carried between)."""
+    ode, jac = _vdp()
+    runs = []
+    for cls in (AdaptiveRadau, CompiledRadau):
+        solver = cls(ode, jac, 1e-3, rtol=1e-4, atol=1e-4, keep_step=keep_step)
+        first = solver.integrate(np.array([2.0, 0.0]), 0.0, np.linspace(0.1, 1.0, 10))
+        solver.set_parameters(1e-3)
+        second = solver.integrate(first[:, -1], 1.0, np.linspace(1.1, 2.0, 10))
+        runs.append((np.hstack([first, second]), dict(solver.stats), solver.h))
+    (x_py, stats_py, h_py), (x_c, stats_c, h_c) = runs
+    assert stats_c == stats_py
+    assert stats_py["n_rejected"] > 0 and stats_py["n_newton_failures"] > 0
+    assert np.max(np.abs(x_c - x_py)) < 1e-9
+    assert h_c == pytest.approx(h_py, rel=1e-6)  # err^(1/4) of solves equal to round-off
+
+
+def _apply_operation_lists(pattern: dict, M: np.ndarray) -> np.ndarray:
+    """The kernel's factorisation and solves, in numpy from the same operation lists: M^-1 (dense, for the test)."""
+    n = M.shape[0]
+    perm, rowptr, col, diag = pattern["perm"], pattern["rowptr"], pattern["col"], pattern["diag"]
+    a = np.zeros(len(col), dtype=M.dtype)
+    for i in range(n):
+        for q in range(rowptr[i], rowptr[i + 1]):
+            a[q] = M[perm[i], perm[col[q]]]
+    er, ik, kk, start = pattern["elim_row"], pattern["elim_ik"], pattern["elim_kk"], pattern["elim_start"]
+    for i in range(n):
+        for e in range(er[i], er[i + 1]):
+            a[ik[e]] *= a[kk[e]]
+            for u in range(start[e], start[e + 1]):
+                a[pattern["upd_dst"][u]] -= a[ik[e]] * a[pattern["upd_src"][u]]
+        a[diag[i]] = 1.0 / a[diag[i]]
+    inv = np.zeros_like(M)
+    for b_index in range(n):
+        b = np.zeros(n, dtype=M.dtype)
+        b[b_index] = 1.0
+        y = np.zeros(n, dtype=M.dtype)
+        for i in range(n):
+            y[i] = b[perm[i]] - sum(a[q] * y[col[q]] for q in range(rowptr[i], diag[i]))
+        for i in reversed(range(n)):
+            y[i] = (y[i] - sum(a[q] * y[col[q]] for q in range(diag[i] + 1, rowptr[i + 1]))) * a[diag[i]]
+        inv[perm, b_index] = y
+    return inv
+
+
+@pytest.mark.parametrize("shift", [0.7, 3.6 + 3.5j])
+def test_the_symbolic_factorisation_inverts_a_chain_matrix(shift):
+    """LU without pivoting on the filled pattern, in the minimum-degree order: M^-1 M = I for s I - J of a
+    two-chain lumped-mass structure with a shared end mass (the Arecibo pattern in small), real and complex s."""
+    from arecibo_casadi.simulate.radau_compiled import symbolic_lu
+
+    rng = np.random.default_rng(3)
+    n_nodes = 9  # two chains of 4 nodes and their shared end node; state (positions, velocities)
+    edges = [(i, i + 1) for i in range(3)] + [(4 + i, 5 + i) for i in range(3)] + [(3, 8), (7, 8)]
+    K = np.zeros((n_nodes, n_nodes))
+    for i, j in edges:
+        k = rng.uniform(1.0, 5.0)
+        K[i, i] -= k
+        K[j, j] -= k
+        K[i, j] += k
+        K[j, i] += k
+    K -= np.diag(rng.uniform(0.5, 1.0, n_nodes))  # anchored
+    J = np.block([[np.zeros((n_nodes, n_nodes)), np.eye(n_nodes)], [K, 0.05 * K]])
+    rows, cols = np.nonzero(J)
+    pattern = symbolic_lu(2 * n_nodes, rows, cols)
+    M = shift * np.eye(2 * n_nodes) - J.astype(complex if isinstance(shift, complex) else float)
+    assert np.max(np.abs(_apply_operation_lists(pattern, M) @ M - np.eye(2 * n_nodes))) < 1e-12
+    assert len(pattern["col"]) < (2 * n_nodes) ** 2  # sparse: the fill stays below the dense count
+
+
+@_needs_cc
+def test_compiled_kernels_are_cached_on_disk_outside_the_working_tree(tmp_path, monkeypatch):
+    """The first use compiles into $ARECIBO_JIT_DIR/compiled; another process's solver (a new Kernel) loads that
+    file without compiling; the current folder stays empty."""
+    from arecibo_casadi.simulate.radau_compiled import Kernel
+
+    monkeypatch.setenv("ARECIBO_JIT_DIR", str(tmp_path / "jit"))
+    work = tmp_path / "cwd"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    x, t, p = ca.SX.sym("x", 2), ca.SX.sym("t"), ca.SX.sym("p")
+    ode, _ = _functions(ca.vertcat(x[1], -p * x[0] + 0.25 * t), x, t, p)  # a right-hand side no other test uses
+    first = Kernel(ode)
+    assert not first.cached and first.compile_s > 0
+    assert first.path.parent == tmp_path / "jit" / "compiled" and first.path.exists()
+    second = Kernel(ode)
+    assert second.cached and second.compile_s == 0.0 and second.path == first.path
+    assert list(work.iterdir()) == []
+    assert [q.name for q in first.path.parent.iterdir()] == [first.path.name]  # no build folder left

@@ -275,6 +275,11 @@ def test_store_key_changes_with_the_code(tmp_path, monkeypatch):
     cables.write_text(cables.read_text().replace("0.5", "0.25", 1))
     code_fingerprint.cache_clear()
     assert code_fingerprint(copy) != code_fingerprint()
+    kernel = copy / "simulate" / "radau5_kernel.c"  # the C of the compiled solver loop counts as code too
+    edited = code_fingerprint(copy)
+    kernel.write_text(kernel.read_text().replace("0.9 *", "0.8 *", 1))
+    code_fingerprint.cache_clear()
+    assert code_fingerprint(copy) != edited
 
     spec = case_spec({"wind_speed_m_s": 10.0})
     before = case_key(spec)

@@ -126,8 +126,10 @@ class Backend:
             )
         if not self.adaptive and options.step_s is not None and options.step_s > output_step_s * (1 + 1e-12):
             raise ConfigError("step_s", options.step_s, f"at most the output step {output_step_s} s")
-        if options.jit and self.name not in ("rk4", "radau5"):
-            raise ConfigError("jit", True, "only for rk4 and radau5 (casadi-notes: no gain inside CVODES)")
+        if options.jit and self.name not in ("rk4", "radau5", "radau5-adaptive"):
+            raise ConfigError(
+                "jit", True, "only for rk4, radau5 and radau5-adaptive (casadi-notes: no gain inside CVODES)"
+            )
 
 
 # --------------------------------------------------------------------------- CasADi plugins
@@ -325,9 +327,24 @@ def _radau_runner(problem: Problem, dt_out: float, n: int, options: SolverOption
     return run
 
 
+#: radau5-adaptive keeps h, and so its LU factors, while the controller's h_new / h is in [0.8, 1.5] (radau5.f's
+#: QUOT1, QUOT2). Hairer's (1.0, 1.2) refactorised at nearly every step here: 1066 LU for 1141 steps on the 40-element
+#: base case at rtol 1e-4, against 94 for 1186 steps at (0.8, 1.5), at the same 4e-7 m error, and 0.41 s against
+#: 0.23 s compiled; at 5 elements 674 against 104 LU (measured on this 2-core machine, docs/integrators.md)
+KEEP_STEP = (0.8, 1.5)
+
+
 def _adaptive_radau_runner(problem: Problem, dt_out: float, n: int, options: SolverOptions, backend: Backend, P=None):
     from .radau import AdaptiveRadau
 
+    solver_class = AdaptiveRadau
+    if options.jit:
+        # the same solver with its loop in C (radau_compiled): compiled (or loaded from the cache) now, so the
+        # compilation is build time, not run time
+        from .radau_compiled import CompiledRadau, kernel_for
+
+        kernel_for(problem.ode)
+        solver_class = CompiledRadau
     rtol = options.rtol if options.rtol is not None else backend.default_rtol
     atol = options.atol if options.atol is not None else backend.default_atol
     state = {"solver": None}
@@ -335,8 +352,8 @@ def _adaptive_radau_runner(problem: Problem, dt_out: float, n: int, options: Sol
     def run(z0, P):
         solver = state["solver"]
         if solver is None:
-            solver = state["solver"] = AdaptiveRadau(
-                problem.ode, problem.jac, P, rtol=rtol, atol=atol, max_steps=options.max_steps
+            solver = state["solver"] = solver_class(
+                problem.ode, problem.jac, P, rtol=rtol, atol=atol, max_steps=options.max_steps, keep_step=KEEP_STEP
             )
         else:
             solver.set_parameters(P)

@@ -226,6 +226,9 @@ class AdaptiveRadau:
     """
 
     MAX_NEWTON = 7
+    #: an accepted step keeps h (and so the LU factors) while h_new / h is in this range (radau5.f's QUOT1,
+    #: QUOT2; Hairer's 1.0, 1.2 is for small systems, 0.99, 2.0 "for large full systems")
+    KEEP_STEP = (1.0, 1.2)
 
     def __init__(
         self,
@@ -239,6 +242,7 @@ class AdaptiveRadau:
         max_steps: int = 1_000_000,
         h_max: float = math.inf,
         jac_rate: float = 1e-3,
+        keep_step: tuple[float, float] = KEEP_STEP,
     ):
         self.ode = ode
         self.stages = ode.map(3)
@@ -249,6 +253,7 @@ class AdaptiveRadau:
         self.h_max = h_max
         self.max_steps = max_steps
         self.jac_rate = jac_rate
+        self.keep_step = keep_step
         # Newton's stopping tolerance (radau5.f: FNEWT)
         self.newton_tol = max(10 * np.finfo(float).eps / self.rtol, min(0.03, self.rtol**0.5))
         self.stats = {
@@ -267,8 +272,9 @@ class AdaptiveRadau:
         self.Z = None
 
     def set_parameters(self, p) -> None:
+        """Parameters of the next chunk. The Jacobian is kept: it is only simplified Newton's matrix, and slow
+        convergence refreshes it (a chunk of a run changes no more than its time offset)."""
         self.p = ca.DM(np.asarray(p, dtype=float))
-        self._J = None  # a new chunk may change the problem (a time offset): refresh
 
     def _f(self, x, t):
         self.stats["n_rhs"] += 1
@@ -385,7 +391,7 @@ class AdaptiveRadau:
                 first, rejected = False, False
                 if rate > self.jac_rate:
                     self._J = None  # slow convergence: a new Jacobian for the next step
-                if 1.0 <= h_new / h <= 1.2 and self._J is not None:
+                if self.keep_step[0] <= h_new / h <= self.keep_step[1] and self._J is not None:
                     h_new = h  # keep the factorisation
                 h = min(h_new, t_end - t) if t < t_end else h_new
                 if h <= 0:
