@@ -935,7 +935,8 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_cache(args) -> int:
-    """``arecibo cache list|clear [--store cases|functions|all]``: the sweeps' cases and the built Functions."""
+    """``arecibo cache list|clear [--store cases|functions|compiled|all]``: the sweeps' cases, the built Functions
+    and the compiled radau5-adaptive kernels."""
     from . import fncache
     from .sweep import default_cache_dir
 
@@ -945,6 +946,11 @@ def cmd_cache(args) -> int:
         stores.append(("case(s)", cases, sorted(cases.glob("*.json")) if cases.is_dir() else []))
     if args.store in ("functions", "all"):
         stores.append(("built Function set(s)", fncache.cache_dir(), fncache.entries()))
+    if args.store in ("compiled", "all"):
+        from .jit import compiled_root
+
+        root = compiled_root()
+        stores.append(("compiled radau5 kernel(s)", root, sorted(root.glob("radau5-*.so")) if root.is_dir() else []))
     for what, where, files in stores:
         if args.action == "list":
             size = sum(f.stat().st_size for f in files)
@@ -1124,13 +1130,16 @@ def build_parser() -> argparse.ArgumentParser:
     p_sw.add_argument("--keep-going", action="store_true", help="exit 0 even when some cases failed")
     p_sw.set_defaults(func=cmd_sweep)
 
-    p_ca = add("cache", help="the stores: the sweeps' finished cases and the built Functions; list or clear")
+    p_ca = add(
+        "cache", help="the stores: the sweeps' finished cases, the built Functions, the compiled kernels; list or clear"
+    )
     p_ca.add_argument("action", choices=["list", "clear"])
     p_ca.add_argument(
         "--store",
-        choices=["cases", "functions", "all"],
+        choices=["cases", "functions", "compiled", "all"],
         default="all",
-        help="which store: the sweeps' cases (--cache-dir), the built Functions ($ARECIBO_FUNCTION_CACHE_DIR)",
+        help="which store: the sweeps' cases (--cache-dir), the built Functions ($ARECIBO_FUNCTION_CACHE_DIR), "
+        "the compiled radau5-adaptive kernels ($ARECIBO_JIT_DIR/compiled)",
     )
     p_ca.add_argument(
         "--cache-dir",

@@ -17,20 +17,17 @@ import os
 import shutil
 from pathlib import Path
 
+from .outputs import pid_alive
+
 
 def jit_root() -> Path:
     env = os.environ.get("ARECIBO_JIT_DIR")
     return Path(env) if env else Path.home() / ".cache" / "arecibo_casadi" / "jit"
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
+def compiled_root() -> Path:
+    """Where the compiled radau5-adaptive kernels are kept, shared by processes and runs (simulate.radau_compiled)."""
+    return jit_root() / "compiled"
 
 
 @functools.lru_cache(maxsize=1)
@@ -43,7 +40,7 @@ def process_jit_dir() -> Path:
             pid = int(old.name.split("-")[1])
         except (IndexError, ValueError):
             continue
-        if pid != os.getpid() and not _alive(pid):
+        if pid != os.getpid() and not pid_alive(pid):
             shutil.rmtree(old, ignore_errors=True)
     mine = root / f"pid-{os.getpid()}"
     mine.mkdir(exist_ok=True)
@@ -67,4 +64,4 @@ def jit_options(*flags: str) -> dict:
     }
 
 
-__all__ = ["jit_options", "jit_root", "process_jit_dir"]
+__all__ = ["compiled_root", "jit_options", "jit_root", "process_jit_dir"]

@@ -39,7 +39,7 @@ def ensure_writable_dir(flag: str, path: str | Path) -> Path:
     return p
 
 
-def _alive(pid: int) -> bool:
+def pid_alive(pid: int) -> bool:
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
@@ -106,7 +106,7 @@ class ReportFolder:
                 if pid == os.getpid():  # this process already writes here (a study run inside another)
                     self._owns_lock = False
                     return
-                if pid > 0 and _alive(pid):
+                if pid > 0 and pid_alive(pid):
                     raise ConfigError(
                         "--out",
                         str(self.folder),

@@ -230,7 +230,10 @@ def run_moordyn(
     breaks: tuple[tuple[float, int], ...] = (),
     timeout_s: float = 600.0,
 ) -> dict:
-    """Integrate ``config`` in MoorDyn from our ``state`` (at rest) for ``duration_s``.
+    """Integrate ``config`` in MoorDyn from our ``state`` for ``duration_s``.
+
+    ``state`` is one of our absolute states: an equilibrium at rest, or a moving one such as :func:`mode_state`'s
+    (its node velocities and body rates are written into MoorDyn's state file by :func:`state_bytes`).
 
     ``breaks`` are (time s, chain index): the chain is detached from the platform at that time (MoorDyn's
     ``BreakLine`` at the attachment point; the freed line keeps swinging from its tower top). Returns times (s),

@@ -9,7 +9,8 @@ A case is one row of a pandas DataFrame. Columns it understands:
   (NaN or absent: none), ``length_scale_m``, ``seed``, ``spectrum``, ``n_harmonics``,
   ``max_frequency_hz``;
 * the run: ``dynamic`` (True: a wind run as well as the steady equilibrium),
-  ``duration_s`` (70), ``output_step_s`` (0.1), ``integrator`` (``rk4``);
+  ``duration_s`` (70), ``output_step_s`` (0.1), ``integrator`` (``rk4``), ``jit`` (False: True compiles the
+  integrator, for those that can be, see :class:`~arecibo_casadi.simulate.integrators.SolverOptions`);
 * labels (:data:`META_COLUMNS`, or any column starting with ``meta.``) are
   carried through untouched and do not enter the case's identity.
 
@@ -70,6 +71,7 @@ RUN_COLUMNS = {
     "duration_s": 70.0,
     "output_step_s": 0.1,
     "integrator": "rk4",
+    "jit": False,
 }
 TOP_LEVEL_CONFIG = {"n_elements", "tower_radius_m", "tower_top_z_m", "tower_top_model", "gravity_m_s2"}
 #: labels carried through a sweep untouched (also any column starting with ``meta.``)
@@ -245,8 +247,20 @@ def validate_cases(cases: pd.DataFrame) -> None:
         spec = case_spec(row)
         try:
             _config(spec)
+            _check_run(spec)
         except ConfigError as exc:
             raise ConfigError(f"cases row {i}: {exc.field}", exc.value, exc.valid) from None
+
+
+def _check_run(spec: dict) -> None:
+    """The run columns a case's simulation would refuse, refused before any case runs."""
+    from .simulate.integrators import SolverOptions, get_backend
+
+    if not isinstance(spec["jit"], (bool, np.bool_)):
+        raise ConfigError("jit", spec["jit"], "True or False")
+    backend = get_backend(str(spec["integrator"]))
+    if spec["jit"]:
+        backend.check_options(SolverOptions(jit=True), float(spec["output_step_s"]))
 
 
 def preset_where_missing(cases: pd.DataFrame) -> pd.DataFrame:
@@ -363,6 +377,7 @@ def run_case(row: dict) -> dict:
                 field,
                 spec["duration_s"],
                 integrator=spec["integrator"],
+                jit=bool(spec["jit"]),
                 output_step_s=spec["output_step_s"],
                 reference=eq0,
             )

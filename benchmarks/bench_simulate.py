@@ -11,6 +11,12 @@ the best scipy method at the same accuracy, steps and RHS evaluations.
     python benchmarks/bench_simulate.py                   # 5, 10, 20, 40 elements
     python benchmarks/bench_simulate.py --elements 5 --out /tmp/bench
 
+A compiled candidate (``jit``) is compiled, or loaded from the on-disk cache, by a one-second warm-up run before
+it is timed: ``compile_s`` is that warm-up's build time (0 with a warm cache), apart from ``wall_time_s``. The
+setting that meets the target is timed ``--repeat`` times and the median kept. The goals of issue 15 are checked
+on ``radau5-adaptive jit=True`` and their verdicts computed; the peak resident memory of a 70 s run at the largest
+discretisation is measured in a fresh process.
+
 Writes ``docs/results/benchmark_simulate.md`` and ``.csv`` (or into ``--out``).
 Timings on a shared machine are noisy: compare ratios measured in one run.
 """
@@ -18,6 +24,10 @@ Timings on a shared machine are noisy: compare ratios measured in one run.
 from __future__ import annotations
 
 import argparse
+import importlib.util
+import json
+import statistics
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -38,6 +48,7 @@ DURATION = 70.0
 #: (integrator, extra options, ladder of settings from cheap to expensive)
 ADAPTIVE_LADDER = [(1e-4, 1e-7), (1e-5, 1e-8), (1e-6, 1e-9), (1e-7, 1e-10), (1e-8, 1e-11)]
 CANDIDATES = [
+    ("radau5-adaptive", {"jit": True}, "adaptive"),
     ("rk4", {"jit": True}, "fixed"),
     ("rk4", {}, "fixed"),
     ("radau5", {}, "fixed"),
@@ -48,6 +59,7 @@ CANDIDATES = [
     ("cvodes-adams", {}, "adaptive"),
     ("idas", {}, "adaptive"),
     ("collocation", {}, "fixed"),
+    ("assimulo-radau5", {}, "adaptive"),  # Hairer's RADAU5 (the assimulo extra; skipped without it)
     ("scipy-radau", {}, "adaptive"),
     ("scipy-bdf", {}, "adaptive"),
     ("scipy-lsoda", {}, "adaptive"),
@@ -65,8 +77,41 @@ def label(name, extra) -> str:
     return " ".join(parts)
 
 
-def run_candidate(config, eq, ref, name, extra, kind, target, budget_s, default_step):
+#: the goals of issue 15 for the compiled radau5-adaptive (wall time, s, at 5 and 40 elements; speed-up on the best
+#: scipy method at every discretisation; cost growing no faster than the elements)
+GOAL_WALL_S = {5: 0.05, 40: 0.4}
+GOAL_SPEEDUP = 10.0
+GOAL_CANDIDATE = "radau5-adaptive jit=True"
+
+_PEAK_RSS = """
+import json, resource, sys
+from arecibo_casadi import SteadyWind, original, simulate
+cfg = original().replace(n_elements=int(sys.argv[1]))
+before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+sim = simulate(cfg, SteadyWind(speed_m_s=10.0), 70.0, integrator=sys.argv[2], jit=sys.argv[3] == "1")
+print(json.dumps({"before_kb": before, "peak_kb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}))
+"""
+
+
+def peak_memory(n: int, integrator: str, jit: bool) -> dict:
+    """Peak resident memory (MB) of a fresh process running the 70 s base case, and before the run (its imports,
+    the equilibrium and the built graph not yet: Linux ru_maxrss)."""
+    out = subprocess.run(
+        [sys.executable, "-c", _PEAK_RSS, str(n), integrator, "1" if jit else "0"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    kb = json.loads(out.stdout.strip().splitlines()[-1])
+    return {"peak_mb": kb["peak_kb"] / 1024, "imports_mb": kb["before_kb"] / 1024}
+
+
+def run_candidate(config, eq, ref, name, extra, kind, target, budget_s, default_step, repeat=1):
     """Cheapest setting meeting ``target``; returns a row (or one saying why there is none)."""
+    compile_s = np.nan
+    if extra.get("jit"):
+        warm = simulate(config, WIND, 1.0, integrator=name, reference=eq, **extra)
+        compile_s = warm.stats["build_time_s"]
     if kind == "fixed":
         # the default step (RK4: 0.9 of its stability limit; collocation: 1/5 of the output step), then halvings
         base = {"rk4": default_step, "radau5": 0.1}.get(name, 0.02)
@@ -92,9 +137,17 @@ def run_candidate(config, eq, ref, name, extra, kind, target, budget_s, default_
             "n_steps": s["n_steps"],
             "n_rhs_evals": s["n_rhs_evals"],
             "n_jac_evals": s["n_jac_evals"],
+            "n_lin_setups": s["n_lin_setups"],
+            "compile_s": compile_s,
             "note": "",
         }
         if err <= target:
+            walls = [s["wall_time_s"]]
+            for _ in range(repeat - 1):
+                again = simulate(config, WIND, DURATION, integrator=name, reference=eq, **extra, **setting)
+                walls.append(again.stats["wall_time_s"])
+            last["wall_time_s"] = statistics.median(walls)
+            last["wall_spread"] = (max(walls) - min(walls)) / statistics.median(walls) if repeat > 1 else 0.0
             return last
         if total > budget_s:
             last["note"] = f"stopped: {total:.0f} s per run, over the budget {budget_s:g} s, before reaching the target"
@@ -111,9 +164,13 @@ def main(argv=None) -> int:
     ap.add_argument("--budget", type=float, default=60.0, help="stop climbing a ladder once a run takes this long, s")
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "results")
     ap.add_argument("--only", metavar="A,B", help="only these integrators (comma-separated names; own report file)")
+    ap.add_argument("--repeat", type=int, default=3, help="timings of the setting that meets the target (median)")
+    ap.add_argument("--no-memory", action="store_true", help="skip the peak-memory runs")
     args = ap.parse_args(argv)
     only = None if args.only is None else set(args.only.split(","))
     candidates = [c for c in CANDIDATES if only is None or c[0] in only]
+    if importlib.util.find_spec("assimulo") is None:
+        candidates = [c for c in candidates if c[0] != "assimulo-radau5"]
     stem = "benchmark_simulate" + ("" if only is None else "_" + "_".join(sorted(only)))
     rows = []
     too_slow: dict[str, float] = {}  # integrator -> seconds of its best run at a coarser discretisation
@@ -137,7 +194,11 @@ def main(argv=None) -> int:
                 rows.append(row)
                 print(f"  {row['integrator']:<28} {row['note']}")
                 continue
-            row.update(run_candidate(config, eq, ref, name, extra, kind, args.target, args.budget, h))
+            row.update(run_candidate(config, eq, ref, name, extra, kind, args.target, args.budget, h, args.repeat))
+            if label(name, extra) == GOAL_CANDIDATE:
+                # the floor: one right-hand side's instructions (CasADi's count), the time per evaluation seen
+                row["rhs_instructions"] = build_rhs_instructions(config)
+                row["us_per_rhs_eval"] = 1e6 * row.get("wall_time_s", np.nan) / max(row.get("n_rhs_evals", 1), 1)
             if row.get("wall_time_s", 0) > args.budget:
                 too_slow[label(name, extra)] = row["wall_time_s"]
             row["reference_error_m"] = ref_error
@@ -155,6 +216,14 @@ def main(argv=None) -> int:
     df["speedup_vs_best_scipy"] = df.apply(
         lambda r: scipy_best.get(r.n_elements, np.nan) / r.wall_time_s if r.error_m <= args.target else np.nan, axis=1
     )
+    goals = goal_rows(df, args.target)
+    memory = []
+    if not args.no_memory and (only is None or "radau5-adaptive" in only):
+        n_max = max(args.elements)
+        for name, jit in (("radau5-adaptive", True), ("scipy-radau", False)):
+            memory.append({"n_elements": n_max, "integrator": label(name, {"jit": True} if jit else {})})
+            memory[-1].update(peak_memory(n_max, name, jit))
+            print(f"  memory {memory[-1]}")
     args.out.mkdir(parents=True, exist_ok=True)
     df.to_csv(args.out / f"{stem}.csv", index=False)
     cols = [
@@ -167,9 +236,12 @@ def main(argv=None) -> int:
         "speedup_vs_best_scipy",
         "n_steps",
         "n_rhs_evals",
+        "n_lin_setups",
         "build_time_s",
+        "compile_s",
         "note",
     ]
+    cols = [c for c in cols if c in df.columns]
     text = [
         "# Benchmark: the base case with every integrator",
         "",
@@ -180,14 +252,87 @@ def main(argv=None) -> int:
         f"equilibrium. For each integrator the cheapest setting on its ladder whose error in the platform position "
         f"(max over the run and over x, y, z) is at most {args.target:g} m; `wall_time_s` is the integration alone, "
         "`build_time_s` the one-off graph/integrator build (and the C compilation with jit). The reference is RK4 at "
-        "half its default step; `reference_error_m` in the CSV is its Richardson estimate.",
+        "half its default step; `reference_error_m` in the CSV is its Richardson estimate. "
+        f"`wall_time_s` of the setting that met the target is the median of {args.repeat} runs; `compile_s` is the "
+        "build time of a jit candidate's one-second warm-up (the graph, and the compile or the load from the on-disk "
+        "cache), kept out of `wall_time_s`.",
         "",
         markdown_table(df[cols].astype(object).where(df[cols].notna(), ""), ".3g"),
         "",
     ]
+    if not goals.empty:
+        text += [
+            f"## Goals of issue 15, checked on `{GOAL_CANDIDATE}`",
+            "",
+            "Each verdict is computed from the table above (this run, this machine).",
+            "",
+            markdown_table(goals, ".3g"),
+            "",
+        ]
+    floor = df[df.integrator == GOAL_CANDIDATE]
+    if "rhs_instructions" in df.columns and not floor.empty:
+        text += [
+            "## The floor",
+            "",
+            "One right-hand side's CasADi instruction count, and the run's wall time per right-hand-side evaluation "
+            "(an upper bound on one evaluation: the solves, the factorisations and the Jacobians are in it too).",
+            "",
+            markdown_table(floor[["n_elements", "rhs_instructions", "n_rhs_evals", "us_per_rhs_eval"]], ".3g"),
+            "",
+        ]
+    if memory:
+        text += [
+            "## Peak memory",
+            "",
+            "Peak resident set (Linux `ru_maxrss`) of a fresh process running the 70 s base case, and of the same "
+            "process before the run (Python, CasADi, numpy, scipy imported).",
+            "",
+            markdown_table(pd.DataFrame(memory), ".3g"),
+            "",
+        ]
     (args.out / f"{stem}.md").write_text("\n".join(text))
     print(f"wrote {args.out / f'{stem}.md'}")
     return 0
+
+
+def build_rhs_instructions(config) -> int:
+    from arecibo_casadi.model.assemble import structure_of
+    from arecibo_casadi.simulate.problem import ProblemShape, build_problem
+
+    return int(build_problem(ProblemShape(structure_of(config), 0)).ode.n_instructions())
+
+
+def goal_rows(df: pd.DataFrame, target: float) -> pd.DataFrame:
+    """The goals of issue 15 with a computed verdict each (criterion stated in the row)."""
+    ours = df[df.integrator == GOAL_CANDIDATE].set_index("n_elements")
+    if ours.empty:
+        return pd.DataFrame()
+    rows = []
+    for n, limit in GOAL_WALL_S.items():
+        if n in ours.index:
+            wall = float(ours.loc[n, "wall_time_s"])
+            ok = bool(ours.loc[n, "error_m"] <= target and wall < limit)
+            rows.append({"goal": f"{n} elements under {limit:g} s", "measured": f"{wall:.3g} s", "met": ok})
+    for n, r in ours.iterrows():
+        sp = r.get("speedup_vs_best_scipy", np.nan)
+        rows.append(
+            {
+                "goal": f"{GOAL_SPEEDUP:g}x the best scipy method at {n} elements",
+                "measured": f"{sp:.3g}x",
+                "met": bool(np.isfinite(sp) and sp >= GOAL_SPEEDUP),
+            }
+        )
+    if len(ours) >= 2:
+        n_lo, n_hi = min(ours.index), max(ours.index)
+        growth = float(ours.loc[n_hi, "wall_time_s"] / ours.loc[n_lo, "wall_time_s"])
+        rows.append(
+            {
+                "goal": f"cost from {n_lo} to {n_hi} elements growing no faster than the elements ({n_hi / n_lo:g}x)",
+                "measured": f"{growth:.3g}x",
+                "met": bool(growth <= n_hi / n_lo),
+            }
+        )
+    return pd.DataFrame(rows)
 
 
 if __name__ == "__main__":

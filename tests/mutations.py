@@ -116,6 +116,18 @@ MUTATIONS = [
         "DD = np.array([-(13.0 + 7.0 * _S6) / 3.0, (-13.0 + 7.0 * _S6) / 3.0, -1.0 / 30.0])",
     ),
     (
+        "compiled RADAU5 loop: the controller's safety factor 0.9 -> 0.91",
+        "arecibo_casadi/simulate/radau5_kernel.c",
+        "const double fac = 0.9 * (2.0 * max_newton + 1.0)",
+        "const double fac = 0.91 * (2.0 * max_newton + 1.0)",
+    ),
+    (
+        "compiled RADAU5 loop: the error estimate's refinement skipped after a rejection",
+        "arecibo_casadi/simulate/radau5_kernel.c",
+        "if (err >= 1.0 && (ist[I_FIRST] || ist[I_REJECTED])) {",
+        "if (err >= 1.0 && ist[I_FIRST]) {",
+    ),
+    (
         "a broken cable keeps half its force",
         "arecibo_casadi/simulate/problem.py",
         "area[j] = area[j] - a_k * ramp",
@@ -141,7 +153,8 @@ def run_one(name: str, path: str, old: str, new: str) -> dict:
         if text.count(old) != 1:
             return {"mutation": name, "file": path, "caught": "not applied (the text is not in the file once)"}
         target.write_text(text.replace(old, new))
-        env = dict(os.environ, PYTHONPATH=str(work), PYTHONDONTWRITEBYTECODE="1")
+        # compiled kernels of mutated code go to the copy's own cache, not the user's
+        env = dict(os.environ, PYTHONPATH=str(work), PYTHONDONTWRITEBYTECODE="1", ARECIBO_JIT_DIR=str(work / ".jit"))
         t0 = time.perf_counter()
         try:
             r = subprocess.run(

@@ -218,3 +218,24 @@ def test_compiled_kernels_are_cached_on_disk_outside_the_working_tree(tmp_path, 
     assert second.cached and second.compile_s == 0.0 and second.path == first.path
     assert list(work.iterdir()) == []
     assert [q.name for q in first.path.parent.iterdir()] == [first.path.name]  # no build folder left
+
+
+def test_hairers_radau5_and_ours_agree_on_the_base_case():
+    """assimulo's RADAU5 (the C translation of radau5.f, the assimulo extra) and radau5-adaptive, compiled and not,
+    on 10 s of the base case: the platform within 1e-7 m of an independent tight CVODES run, each."""
+    pytest.importorskip("assimulo")
+    from arecibo_casadi import SteadyWind, original, simulate, solve_equilibrium
+
+    cfg = original()
+    eq = solve_equilibrium(cfg)
+    wind = SteadyWind(speed_m_s=10.0)
+    ref = simulate(cfg, wind, 10.0, integrator="cvodes-bdf", rtol=1e-10, atol=1e-12, reference=eq)
+    position = ["cm_x_m", "cm_y_m", "cm_z_m"]
+    runs = {"assimulo-radau5": {}, "radau5-adaptive": {}}
+    if compiler() is not None:
+        runs["radau5-adaptive jit"] = {"jit": True}
+    for label, extra in runs.items():
+        sim = simulate(cfg, wind, 10.0, integrator=label.split()[0], rtol=1e-7, atol=1e-10, reference=eq, **extra)
+        err = np.max(np.abs(sim.frame[position].to_numpy() - ref.frame[position].to_numpy()))
+        assert err < 1e-7, (label, err)
+        assert sim.stats["n_steps"] > 0 and sim.stats["n_lin_setups"] > 0

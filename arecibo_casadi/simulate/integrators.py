@@ -19,6 +19,7 @@ radau5             Radau IIA (order 5, L-stable), fixed steps, frozen exact Jaco
                    (:mod:`.radau`): steps not bound by the cable modes
 radau5-adaptive    the same scheme with error control (RADAU5 of Hairer and Wanner: embedded estimate,
                    step rejection, Jacobian and LU reuse, dense output): any CasADi ODE
+assimulo-radau5    Hairer's RADAU5 itself (assimulo, an optional extra), the reference implementation
 scipy-radau ...    ``scipy.integrate`` Radau, BDF, LSODA (CasADi Jacobian),
                    RK45, DOP853: the baseline a user would otherwise pick
 =================  =========================================================
@@ -442,6 +443,82 @@ def _scipy_runner(method: str):
     return make
 
 
+# --------------------------------------------------------------------------- Hairer's RADAU5 (assimulo)
+
+
+def _assimulo_runner(problem: Problem, dt_out: float, n: int, options: SolverOptions, backend: Backend, P=None):
+    """Hairer and Wanner's RADAU5 (assimulo's Radau5ODE, the C translation of radau5.f) with the CasADi right-hand
+    side and Jacobian, driven from Python: the reference implementation our radau5-adaptive is held against.
+
+    Its linear algebra is dense up to 200 states and SuperLU above (dense took 0.76 s against 2.1 s sparse at 84
+    states, and at 714 states sparse 7.3 s where the issue measured 100 s dense; 70 s base case, rtol 1e-4).
+    radau5.f maps the tolerances it is given to 0.1 rtol^(2/3) (and atol in proportion) before use.
+    """
+    try:
+        from assimulo.problem import Explicit_Problem
+        from assimulo.solvers import Radau5ODE
+    except ImportError:
+        raise ConfigError(
+            "integrator", backend.name, "installed with the assimulo extra (pip install 'arecibo_casadi[assimulo]')"
+        ) from None
+    import scipy.sparse
+
+    rtol = options.rtol if options.rtol is not None else backend.default_rtol
+    atol = options.atol if options.atol is not None else backend.default_atol
+    ode, jac = problem.ode, problem.jac
+    sparse = problem.nx > 200
+    nnz = int(jac.sparsity_out(0).nnz())
+
+    def run(z0, P):
+        counts = {"rhs": 0, "jac": 0}
+        p_dm = ca.DM(P)
+
+        def fun(t, z):
+            counts["rhs"] += 1
+            return np.asarray(ode(z, t, p_dm)).ravel()
+
+        def jacobian(t, z):
+            counts["jac"] += 1
+            j = jac(z, t, p_dm)
+            return scipy.sparse.csc_matrix(j.sparse()) if sparse else np.asarray(ca.densify(j))
+
+        prob = Explicit_Problem(fun, np.asarray(z0, float), 0.0)
+        prob.jac = jacobian
+        if sparse:
+            prob.jac_nnz = nnz
+        solver = Radau5ODE(prob)
+        solver.usejac = True
+        solver.linear_solver = "SPARSE" if sparse else "DENSE"
+        solver.rtol, solver.atol = rtol, atol
+        solver.maxsteps = options.max_steps
+        solver.verbosity = 50  # quiet
+        solver.report_continuously = False
+        grid = dt_out * np.arange(1, n + 1)
+        try:
+            t, y = solver.simulate(n * dt_out, ncp_list=list(grid))
+        except Exception as exc:  # assimulo raises its own exception classes
+            raise IntegrationError(
+                "assimulo-radau5 failed", time_reached_s=float(P[problem.nx]) + float(solver.t), detail=str(exc)
+            ) from exc
+        t, y = np.asarray(t), np.asarray(y)
+        # the solution at the grid times (assimulo also returns t0 and may repeat the end point)
+        idx = [int(np.argmin(np.abs(t - g))) for g in grid]
+        out = y[idx].T
+        st = solver.statistics
+        stats = ChunkStats(
+            n_steps=int(st["nsteps"]),
+            n_rhs_evals=counts["rhs"],
+            n_jac_evals=counts["jac"],
+            n_lin_setups=int(st["nlus"]),
+            n_error_test_failures=int(st["nerrfails"]),
+            n_nonlinear_failures=int(st["nnfails"]),
+            last_order=5,
+        )
+        return out, stats
+
+    return run
+
+
 # --------------------------------------------------------------------------- registry
 
 
@@ -487,6 +564,14 @@ INTEGRATORS: dict[str, Backend] = {
             _adaptive_radau_runner,
             1e-6,
             1e-8,
+        ),
+        Backend(
+            "assimulo-radau5",
+            True,
+            "Hairer's RADAU5 (assimulo's C translation of radau5.f; the assimulo extra), CasADi Jacobian",
+            _assimulo_runner,
+            1e-6,
+            1e-9,
         ),
         Backend(
             "scipy-radau",

@@ -39,7 +39,7 @@ import scipy.sparse
 import scipy.sparse.linalg
 
 from ..errors import ConfigError
-from ..jit import jit_root
+from ..jit import compiled_root
 from . import radau
 
 #: the compiler flags: the generated right-hand side at -O1 (at 40 elements -O2 took 26 s to compile against
@@ -65,11 +65,6 @@ _RUN_CODES = {
     4: "step size underflow (error test)",
     5: "the right-hand side failed",
 }
-
-
-def compiled_root() -> Path:
-    """Where compiled kernels are kept (shared by processes and runs)."""
-    return jit_root() / "compiled"
 
 
 def compiler() -> str | None:
@@ -227,7 +222,8 @@ def _compile(rhs_c: str, kernel_c: str, target: Path) -> float:
         for cmd in steps:
             proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True)
             if proc.returncode != 0:
-                raise RuntimeError(f"compiling the radau5 kernel failed ({' '.join(cmd)}):\n{proc.stderr[-2000:]}")
+                last = (proc.stderr.strip().splitlines() or ["no message"])[-1]
+                raise ConfigError("jit", True, f"a C compiler that builds the radau5 kernel ({cc} said: {last})")
         os.replace(tmp / "lib.so", target)
     return time.perf_counter() - t0
 

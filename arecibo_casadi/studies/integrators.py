@@ -18,6 +18,7 @@ through MX calls, just-in-time compiled C). It ends with a recommendation table.
 
 from __future__ import annotations
 
+import importlib.util
 import math
 import time
 from dataclasses import dataclass
@@ -72,11 +73,17 @@ def ladders(n: int, quick: bool) -> list[tuple[str, dict, list[dict]]]:
     out = [
         ("rk4", {}, rk4),
         ("radau5", {}, [{"step_s": 0.1}, {"step_s": 0.05}, {"step_s": 0.025}][: 2 if quick else 3]),
+        ("radau5-adaptive", {"jit": True}, adaptive),
         ("cvodes-bdf", {}, adaptive),
         ("cvodes-bdf", {"max_order": 2}, adaptive),
         ("cvodes-adams", {}, adaptive),
         ("idas", {}, adaptive),
     ]
+    if n <= 10:
+        out.append(("radau5-adaptive", {}, adaptive))  # the Python reference of the compiled loop: same steps
+    if importlib.util.find_spec("assimulo") is not None:
+        # Hairer's RADAU5 itself (the assimulo extra): the reference implementation of the scheme
+        out.append(("assimulo-radau5", {}, adaptive if n <= 20 else adaptive[:2]))
     if n <= 20:
         out.append(
             ("scipy-radau", {}, [{"rtol": r, "atol": r * 1e-3} for r in (1e-3, 1e-4, 1e-6)][: 2 if quick else 3])
@@ -277,6 +284,63 @@ def _plot(df: pd.DataFrame, path, x: str, xlabel: str) -> None:
     plt.close(fig)
 
 
+def _adaptive_steps(runs: pd.DataFrame, plan, stiffness: pd.DataFrame) -> list[str]:
+    """Computed sentences: the adaptive Radau's steps and mean step against the fixed-step radau5's, and whether the
+    adaptive one is as fast as the fixed-step one at equal accuracy (the best run of each within 1e-6 m)."""
+    out = []
+    for case, n in plan:
+        sub = runs[(runs.case == case) & (runs.n_elements == n)]
+        ada = sub[(sub.integrator == "radau5-adaptive jit=True") & (sub.error_position_m <= 1e-6)]
+        fixed = sub[(sub.integrator == "radau5") & (sub.error_position_m <= 1e-6)]
+        if ada.empty:
+            out.append(f"- {case}, {n} elements: radau5-adaptive did not reach 1e-6 m.")
+            continue
+        a = ada.loc[ada.wall_time_s.idxmin()]
+        text = (
+            f"- {case}, {n} elements: radau5-adaptive at {a.setting} took {a.n_steps:.0f} steps "
+            f"({a.n_rhs_evals / max(a.n_steps, 1):.1f} RHS evaluations per step) for {a.error_position_m:.2g} m"
+        )
+        if not fixed.empty:
+            f = fixed.loc[fixed.wall_time_s.idxmin()]
+            verdict = "as fast or faster" if a.wall_time_s <= f.wall_time_s else "slower"
+            text += (
+                f"; the fixed-step radau5 at {f.setting} took {f.n_steps:.0f} steps for {f.error_position_m:.2g} m. "
+                f"Compiled, the adaptive one is {verdict} ({a.wall_time_s:.3g} s against {f.wall_time_s:.3g} s; "
+                "criterion: not slower at equal accuracy, both within 1e-6 m)."
+            )
+        else:
+            text += "; the fixed-step radau5 did not reach 1e-6 m."
+        hairer = sub[(sub.integrator == "assimulo-radau5") & (sub.error_position_m <= 1e-6)]
+        if not hairer.empty:
+            h = hairer.loc[hairer.wall_time_s.idxmin()]
+            text += (
+                f" Hairer's RADAU5 (assimulo) at {h.setting}, which it maps to rtol 0.1 rtol^(2/3), took "
+                f"{h.n_steps:.0f} steps for {h.error_position_m:.2g} m in {h.wall_time_s:.3g} s (driven from Python)."
+            )
+        out.append(text)
+    base = runs[(runs.case == "base") & (runs.integrator == "radau5-adaptive jit=True")]
+    base = base[base.setting == base.setting.iloc[0]] if len(base) else base  # one tolerance, every discretisation
+    growth = ""
+    if base.n_elements.nunique() >= 2:
+        lo, hi = base.loc[base.n_elements.idxmin()], base.loc[base.n_elements.idxmax()]
+        lam = stiffness.set_index("n_elements").max_abs_eigenvalue_per_s
+        lam_ratio = lam.get(hi.n_elements, math.nan) / lam.get(lo.n_elements, math.nan)
+        growth = (
+            f" On the base case at {lo.setting} its steps went from {lo.n_steps:.0f} at {lo.n_elements} elements to "
+            f"{hi.n_steps:.0f} at {hi.n_elements} ({hi.n_steps / lo.n_steps:.2g} times) while the largest eigenvalue "
+            f"grew {lam_ratio:.2g} times."
+        )
+    out += [
+        "",
+        "Why: radau5.f's error estimate is the local error filtered by (gamma / h I - J)^-1, which damps the "
+        "components of the stiff cable modes, so the step is set by the platform modes and the wind rather than by "
+        "the elements." + growth + " The controller takes small steps only where the solution asks for them (the "
+        "wind ramp at 0.1-1.1 s, the start of a release, where the cable modes are excited); a fixed step must be "
+        "small everywhere.",
+    ]
+    return out
+
+
 def _best(df: pd.DataFrame, case: str, n: int, target: float = 1e-6):
     sub = df[(df.case == case) & (df.n_elements == n) & (df.error_position_m <= target)]
     if sub.empty:
@@ -360,45 +424,47 @@ def present(res: IntegratorResults, out, quick: bool) -> int:
         ]
         return f"{sub.wall_time_s.min():.3g} s" if len(sub) else "did not reach 1e-6 m"
 
+    def winner(case, n):
+        b = _best(runs, case, n)
+        return "none reached 1e-6 m" if b is None else f"{b.integrator} ({b.setting}): {b.wall_time_s:.3g} s"
+
     n_hi = max(n for c, n in plan if c == "base")
-    recommend = pd.DataFrame(
-        [
-            {
-                "job": "equilibrium cross-check (long settle)",
-                "use": "the rootfinder; to integrate, radau5 from the unstretched state (frozen Jacobian survives metres of motion)",
-                "evidence": "rootfinder about 1 ms (benchmark_equilibrium.md); tests/test_simulate.py::test_radau5_survives_large_motion",
-            },
-            {
-                "job": "steady wind, 5 elements",
-                "use": "rk4 at its default step (jit for sweeps), or radau5",
-                "evidence": f"base case: rk4 {fastest('rk4', 'base', 5)}, radau5 {fastest('radau5', 'base', 5)}, cvodes-bdf {fastest('cvodes-bdf', 'base', 5)}",
-            },
-            {
-                "job": "turbulence",
-                "use": "radau5 (0.05-0.1 s), rk4 at 5 elements",
-                "evidence": ""
-                if quick
-                else f"turbulent, 20 elements: radau5 {fastest('radau5', 'turbulent', 20)}, rk4 {fastest('rk4', 'turbulent', 20)}, cvodes-bdf {fastest('cvodes-bdf', 'turbulent', 20)}",
-            },
-            {
-                "job": f"fine discretisation ({n_hi} elements)",
-                "use": "radau5 (0.1 s step): its step is set by the platform modes, not the cable modes",
-                "evidence": f"base case: radau5 {fastest('radau5', 'base', n_hi)}, rk4 {fastest('rk4', 'base', n_hi)}, cvodes-bdf {fastest('cvodes-bdf', 'base', n_hi)}",
-            },
-            {
-                "job": "release, impulsive start (cable modes excited)",
-                "use": "cvodes-adams or cvodes-bdf (rtol 1e-6): error control resolves the cable modes that reach the platform; radau5 at large steps damps them",
-                "evidence": ""
-                if quick
-                else f"release, 5 elements: cvodes-adams {fastest('cvodes-adams', 'release', 5)}, cvodes-bdf {fastest('cvodes-bdf', 'release', 5)}, radau5 {fastest('radau5', 'release', 5)}, rk4 {fastest('rk4', 'release', 5)}",
-            },
-            {
-                "job": "error-controlled reference",
-                "use": "cvodes-bdf at rtol 1e-8 or below (BDF orders above 2 beat order 2 at tight tolerances), checked by radau5 at a small step",
-                "evidence": "the cvodes-bdf rows against the max_order=2 rows in the CSV",
-            },
+    compiled = "radau5-adaptive jit=True"
+    jobs = [("steady wind, 5 elements", "base", 5), (f"fine discretisation ({n_hi} elements)", "base", n_hi)]
+    if not quick:
+        jobs += [
+            ("turbulence, 5 elements", "turbulent", 5),
+            ("turbulence, 20 elements", "turbulent", 20),
+            ("release, impulsive start (cable modes excited), 5 elements", "release", 5),
+            ("release, 20 elements", "release", 20),
         ]
+    rows = [
+        {
+            "job": "equilibrium cross-check (long settle)",
+            "fastest within 1e-6 m (measured here)": "not measured here",
+            "evidence": "the rootfinder takes about 1 ms (benchmark_equilibrium.md); to integrate, radau5 from the "
+            "unstretched state (tests/test_simulate.py::test_radau5_survives_large_motion)",
+        }
+    ]
+    for job, case, n in jobs:
+        rows.append(
+            {
+                "job": job,
+                "fastest within 1e-6 m (measured here)": winner(case, n),
+                "evidence": ", ".join(
+                    f"{name} {fastest(name, case, n)}" for name in (compiled, "radau5", "rk4", "cvodes-bdf")
+                ),
+            }
+        )
+    rows.append(
+        {
+            "job": "error-controlled reference",
+            "fastest within 1e-6 m (measured here)": "not a speed question",
+            "evidence": "cvodes-bdf at rtol 1e-8 or below (orders above 2 beat order 2 at tight tolerances: the "
+            "cvodes-bdf rows against the max_order=2 rows in the CSV), checked by radau5 at a small step",
+        }
     )
+    recommend = pd.DataFrame(rows)
     md = [
         "# Integrator comparison: work-precision on the stiff cable system",
         "",
@@ -451,9 +517,14 @@ def present(res: IntegratorResults, out, quick: bool) -> int:
         "the Python call costs more than the physics (casadi-notes), which is why scipy's methods, calling CasADi "
         "once per evaluation, are slow here whatever their step counts; radau5 batches its three stages into one "
         "call. MX wrapping costs little once the SX body is built. Just-in-time compilation compiles RK4's whole "
-        "loop into one call and radau5's stage function (docs/results/benchmark_simulate.md measures both, with "
-        "their compile times); it costs seconds of compilation per structure, so it is an option (`--jit`), not a "
-        "default.",
+        "loop into one call, radau5's stage function, and the whole loop of radau5-adaptive (stages, solves, error "
+        "estimate, controller, dense output; radau_compiled.py), with the Jacobian left to CasADi's virtual machine "
+        "(docs/results/benchmark_simulate.md measures them with their compile times); it costs seconds of "
+        "compilation per structure, kept in an on-disk cache, so it is an option (`--jit`), not a default.",
+        "",
+        "## How many steps the adaptive Radau takes, and why",
+        "",
+        *_adaptive_steps(runs, plan, stiff),
         "",
         "## Recommendation",
         "",
