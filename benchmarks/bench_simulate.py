@@ -12,10 +12,10 @@ the best scipy method at the same accuracy, steps and RHS evaluations.
     python benchmarks/bench_simulate.py --elements 5 --out /tmp/bench
 
 A compiled candidate (``jit``) is compiled, or loaded from the on-disk cache, by a one-second warm-up run before
-it is timed: ``compile_s`` is that warm-up's build time (0 with a warm cache), apart from ``wall_time_s``. The
-setting that meets the target is timed ``--repeat`` times and the median kept. The goals of issue 15 are checked
-on ``radau5-adaptive jit=True`` and their verdicts computed; the peak resident memory of a 70 s run at the largest
-discretisation is measured in a fresh process.
+it is timed: ``compile_s`` is that warm-up's build time (the graph, and the compile or the cache load), apart from
+``wall_time_s``. The setting that meets the target is timed ``--repeat`` times (when one run takes under 5 s) and
+the median kept. The goals of issue 15 are checked on ``radau5-adaptive jit=True`` and their verdicts computed;
+the peak resident memory of a 70 s run at the largest discretisation is measured in a fresh process.
 
 Writes ``docs/results/benchmark_simulate.md`` and ``.csv`` (or into ``--out``).
 Timings on a shared machine are noisy: compare ratios measured in one run.
@@ -77,6 +77,8 @@ def label(name, extra) -> str:
     return " ".join(parts)
 
 
+#: only runs shorter than this are repeated (a slow run's noise is small against its time), s
+REPEAT_UNDER_S = 5.0
 #: the goals of issue 15 for the compiled radau5-adaptive (wall time, s, at 5 and 40 elements; speed-up on the best
 #: scipy method at every discretisation; cost growing no faster than the elements)
 GOAL_WALL_S = {5: 0.05, 40: 0.4}
@@ -143,7 +145,7 @@ def run_candidate(config, eq, ref, name, extra, kind, target, budget_s, default_
         }
         if err <= target:
             walls = [s["wall_time_s"]]
-            for _ in range(repeat - 1):
+            for _ in range(repeat - 1 if s["wall_time_s"] < REPEAT_UNDER_S else 0):
                 again = simulate(config, WIND, DURATION, integrator=name, reference=eq, **extra, **setting)
                 walls.append(again.stats["wall_time_s"])
             last["wall_time_s"] = statistics.median(walls)
@@ -253,7 +255,8 @@ def main(argv=None) -> int:
         f"(max over the run and over x, y, z) is at most {args.target:g} m; `wall_time_s` is the integration alone, "
         "`build_time_s` the one-off graph/integrator build (and the C compilation with jit). The reference is RK4 at "
         "half its default step; `reference_error_m` in the CSV is its Richardson estimate. "
-        f"`wall_time_s` of the setting that met the target is the median of {args.repeat} runs; `compile_s` is the "
+        f"`wall_time_s` of the setting that met the target is the median of {args.repeat} runs (one above "
+        f"{REPEAT_UNDER_S:g} s); `compile_s` is the "
         "build time of a jit candidate's one-second warm-up (the graph, and the compile or the load from the on-disk "
         "cache), kept out of `wall_time_s`.",
         "",

@@ -239,3 +239,20 @@ def test_hairers_radau5_and_ours_agree_on_the_base_case():
         err = np.max(np.abs(sim.frame[position].to_numpy() - ref.frame[position].to_numpy()))
         assert err < 1e-7, (label, err)
         assert sim.stats["n_steps"] > 0 and sim.stats["n_lin_setups"] > 0
+
+
+@_needs_cc
+def test_the_compiled_loop_runs_the_model_in_chunks_as_the_python_one_does():
+    """``radau5-adaptive`` with and without jit through ``simulate`` (three chunks, a wind ramp): the same
+    counts to 3 % and the same motion to 1e-7. Not bit for bit: the generated C and CasADi's virtual machine round
+    the forces differently, and a step decision near its threshold can flip (383 steps against 382 here)."""
+    from arecibo_casadi import SteadyWind, original, simulate, solve_equilibrium
+
+    cfg = original()
+    eq = solve_equilibrium(cfg)
+    kw = {"integrator": "radau5-adaptive", "rtol": 1e-5, "atol": 1e-8, "reference": eq, "chunk_s": 4.0}
+    py = simulate(cfg, SteadyWind(speed_m_s=10.0), 10.0, **kw)
+    c = simulate(cfg, SteadyWind(speed_m_s=10.0), 10.0, jit=True, **kw)
+    for key in ("n_steps", "n_rhs_evals", "n_lin_setups"):
+        assert c.stats[key] == pytest.approx(py.stats[key], rel=0.03), key
+    assert np.max(np.abs(c.states - py.states)) < 1e-7

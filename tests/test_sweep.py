@@ -68,6 +68,19 @@ def test_an_invalid_configuration_is_refused_before_any_case_runs(tmp_path):
     assert not list(tmp_path.glob("*.json"))
 
 
+def test_run_columns_a_simulation_would_refuse_are_refused_before_any_case_runs(tmp_path):
+    """An unknown integrator, a jit the integrator cannot take, a jit that is not a bool: refused up front, by row."""
+    for extra, match in (
+        ({"integrator": ["rk4", "rk5"]}, "row 1: integrator"),
+        ({"integrator": "cvodes-bdf", "jit": [False, True]}, "row 1: jit"),
+        ({"jit": [False, "yes"]}, "row 1: jit"),
+    ):
+        cases = pd.DataFrame({"wind_speed_m_s": [5.0, 5.0], "duration_s": 1.0, **extra})
+        with pytest.raises(ConfigError, match=match):
+            run_sweep(cases, workers=1, cache_dir=tmp_path, progress=False)
+    assert not list(tmp_path.glob("*.json"))
+
+
 def test_case_identity():
     a = case_spec({"wind_speed_m_s": 10.0, "label": "x"})
     b = case_spec({"wind_speed_m_s": 10.0, "label": "y", "turbulence_intensity": math.nan})

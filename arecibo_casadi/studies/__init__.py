@@ -72,6 +72,21 @@ def folder_argument(text: str) -> Path:
     return Path(text)
 
 
+def single_study_arguments(description: str | None, argv=None) -> argparse.Namespace:
+    """The parsed options of a study that is not a sweep (``--out``, ``--quick``), its report folder created."""
+    parser = StudyParser(description=description)
+    common_arguments(parser, sweep=False)
+    args = parser.parse_args(argv)
+    args.out = Path(args.out)
+    args.out.mkdir(parents=True, exist_ok=True)
+    return args
+
+
+def study_command(name: str, args: argparse.Namespace) -> str:
+    """The command that regenerates a study's report: ``arecibo study NAME [--quick] --out DIR``."""
+    return f"arecibo study {name}" + (" --quick" if args.quick else "") + f" --out {args.out}"
+
+
 def common_arguments(parser: argparse.ArgumentParser, *, sweep: bool = True) -> None:
     """The options every study takes (and, with ``sweep``, those of the sweep engine)."""
     name = _PROG[0].split()[-1]

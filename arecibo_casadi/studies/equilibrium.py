@@ -27,7 +27,7 @@ from arecibo_casadi.geometry import derive, tower_stiffness  # noqa: E402
 from arecibo_casadi.report import at_most, within  # noqa: E402
 from arecibo_casadi.report import markdown_table as _md_table  # noqa: E402
 from arecibo_casadi.settle import settle  # noqa: E402
-from arecibo_casadi.studies import StudyParser, common_arguments  # noqa: E402
+from arecibo_casadi.studies import single_study_arguments  # noqa: E402
 
 
 def depth_35(config, ea_n: float) -> dict | None:
@@ -237,11 +237,8 @@ def compute(quick: bool = False) -> EquilibriumResults:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = StudyParser(description=__doc__)
-    common_arguments(ap, sweep=False)
-    args = ap.parse_args(argv)
+    args = single_study_arguments(__doc__, argv)
     out = args.out
-    out.mkdir(parents=True, exist_ok=True)
     return present(compute(quick=args.quick), out)
 
 

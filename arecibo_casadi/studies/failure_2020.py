@@ -27,7 +27,7 @@ from ..modal import modal_analysis
 from ..model.wind import CALM, SteadyWind
 from ..presets import get_preset
 from ..report import markdown_table, within
-from . import StudyParser, common_arguments
+from . import single_study_arguments, study_command
 
 NETWORKS = (("lumped", "upgraded"), ("as built", "upgraded_as_built"))
 #: (stage, cables removed before it, the break that ends it)
@@ -432,13 +432,8 @@ def present(res: FailureResults, out: Path, command: str) -> Path:
 
 
 def main(argv=None) -> int:
-    parser = StudyParser(description=__doc__)
-    common_arguments(parser, sweep=False)
-    args = parser.parse_args(argv)
-    out = Path(args.out)
-    results = compute(quick=args.quick)
-    command = "arecibo study failure_2020" + (" --quick" if args.quick else "") + f" --out {args.out}"
-    path = present(results, out, command)
+    args = single_study_arguments(__doc__, argv)
+    path = present(compute(quick=args.quick), args.out, study_command("failure_2020", args))
     print(f"wrote {path}")
     return 0
 

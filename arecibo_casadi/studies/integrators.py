@@ -35,7 +35,7 @@ from ..errors import IntegrationError  # noqa: E402
 from ..jit import jit_options  # noqa: E402
 from ..report import markdown_table  # noqa: E402
 from ..simulate.integrators import RK4_IMAG_LIMIT  # noqa: E402
-from . import StudyParser, common_arguments  # noqa: E402
+from . import single_study_arguments  # noqa: E402
 
 POSITION = ["cm_x_m", "cm_y_m", "cm_z_m"]
 
@@ -582,9 +582,6 @@ def _claims(res: IntegratorResults) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = StudyParser(description=__doc__)
-    common_arguments(ap, sweep=False)
-    args = ap.parse_args(argv)
+    args = single_study_arguments(__doc__, argv)
     out = args.out
-    out.mkdir(parents=True, exist_ok=True)
     return present(compute(quick=args.quick), out, args.quick)

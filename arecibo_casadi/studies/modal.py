@@ -29,7 +29,7 @@ from arecibo_casadi.modal import modal_analysis  # noqa: E402
 from arecibo_casadi.plotting import plot_mode_shapes  # noqa: E402
 from arecibo_casadi.report import markdown_table  # noqa: E402
 from arecibo_casadi.simulate.integrators import RK4_IMAG_LIMIT  # noqa: E402
-from arecibo_casadi.studies import StudyParser, common_arguments  # noqa: E402
+from arecibo_casadi.studies import single_study_arguments  # noqa: E402
 
 TABLE_COLUMNS = [
     "mode",
@@ -361,11 +361,8 @@ def present(res: ModalResults, out, command_quick: bool) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = StudyParser(description=__doc__)
-    common_arguments(ap, sweep=False)
-    args = ap.parse_args(argv)
+    args = single_study_arguments(__doc__, argv)
     out = args.out
-    out.mkdir(parents=True, exist_ok=True)
     return present(compute(quick=args.quick), out, args.quick)
 
 

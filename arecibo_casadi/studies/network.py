@@ -25,7 +25,7 @@ from ..model.parameters import parameter_vector
 from ..model.wind import Ramp, SteadyWind, WindField
 from ..presets import get_preset
 from ..report import markdown_table
-from . import StudyParser, common_arguments
+from . import single_study_arguments, study_command
 
 #: the configurations compared: (label, preset, changes)
 NETWORKS = (
@@ -282,13 +282,8 @@ def present(res: NetworkResults, out: Path, command: str) -> Path:
 
 
 def main(argv=None) -> int:
-    parser = StudyParser(description=__doc__)
-    common_arguments(parser, sweep=False)
-    args = parser.parse_args(argv)
-    out = Path(args.out)
-    results = compute(quick=args.quick)
-    command = "arecibo study network" + (" --quick" if args.quick else "") + f" --out {args.out}"
-    path = present(results, out, command)
+    args = single_study_arguments(__doc__, argv)
+    path = present(compute(quick=args.quick), args.out, study_command("network", args))
     print(f"wrote {path}")
     return 0
 

@@ -42,7 +42,7 @@ from arecibo_casadi.optimise import (  # noqa: E402
 )
 from arecibo_casadi.report import markdown_table  # noqa: E402
 from arecibo_casadi.simulate import simulate  # noqa: E402
-from arecibo_casadi.studies import StudyParser, common_arguments  # noqa: E402
+from arecibo_casadi.studies import single_study_arguments  # noqa: E402
 
 THESIS_RADII = (20.0, 30.0, 38.01, 50.0)
 
@@ -314,11 +314,8 @@ def present(res: AttachmentResults, out, quick: bool) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = StudyParser(description=__doc__)
-    common_arguments(ap, sweep=False)
-    args = ap.parse_args(argv)
+    args = single_study_arguments(__doc__, argv)
     out = args.out
-    out.mkdir(parents=True, exist_ok=True)
     return present(compute(quick=args.quick), out, args.quick)
 
 

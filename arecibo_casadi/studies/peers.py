@@ -25,7 +25,7 @@ from ..geometry import derive
 from ..modal import modal_analysis
 from ..presets import get_preset
 from ..report import markdown_table
-from . import StudyParser, common_arguments
+from . import single_study_arguments, study_command
 
 #: (label, preset, changes): every preset with rigid tower tops, and the as-built network without tiedowns
 CASES = (
@@ -487,19 +487,14 @@ def _cable_mass_share(res: PeerResults) -> str:
 
 
 def main(argv=None) -> int:
-    parser = StudyParser(description=__doc__)
-    common_arguments(parser, sweep=False)
-    args = parser.parse_args(argv)
+    args = single_study_arguments(__doc__, argv)
     from ..peer_moordyn import available as moordyn_available
     from ..peers import available
 
     for name, ok in (("moorpy", available()), ("moordyn", moordyn_available())):
         if not ok:
             raise ConfigError("study peers", name, 'installed: pip install -e ".[validation]"')
-    out = Path(args.out)
-    results = compute(quick=args.quick)
-    command = "arecibo study peers" + (" --quick" if args.quick else "") + f" --out {args.out}"
-    path = present(results, out, command)
+    path = present(compute(quick=args.quick), args.out, study_command("peers", args))
     print(f"wrote {path}")
     return 0
 
