@@ -43,9 +43,10 @@ from ..jit import compiled_root
 from . import radau
 
 #: the compiler flags: the generated right-hand side at -O1 (at 40 elements -O2 took 26 s to compile against
-#: 3.5 s, for 0.31 s against 0.33 s per 70 s run), the kernel's loops at -O2 with complex products and quotients
-#: inlined without C99's inf/nan recovery (a non-finite Newton increment is caught and rejects the step)
-RHS_FLAGS = ("-O1",)
+#: 3.5 s, for 0.31 s against 0.33 s per 70 s run), its helpers hidden so that they are called directly, not through
+#: the library's symbol table (0.29 s -> 0.23 s per run at 40 elements); the kernel's loops at -O2 with complex
+#: products and quotients inlined without C99's inf/nan recovery (a non-finite Newton increment rejects the step)
+RHS_FLAGS = ("-O1", "-fvisibility=hidden")
 KERNEL_FLAGS = ("-O2", "-fcx-limited-range")
 RHS_NAME = "arecibo_rhs"
 
