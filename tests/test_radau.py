@@ -146,6 +146,35 @@ def test_the_compiled_loop_takes_the_steps_of_the_python_reference(keep_step):
     assert h_c == pytest.approx(h_py, rel=1e-6)  # err^(1/4) of solves equal to round-off
 
 
+@_needs_cc
+def test_the_compiled_loop_refines_the_error_estimate_after_a_rejection_as_the_reference_does(monkeypatch):
+    """A stiff relaxation toward a forcing that jumps at t = 1: a step across the jump is rejected, and the retry's
+    first error estimate is again above one, so the estimate is refined (radau5.f's second estimate after a
+    rejection). The path is counted in the Python reference and the compiled loop must take it as often (the
+    refinement costs one RHS evaluation, so n_rhs tells)."""
+    from arecibo_casadi.simulate import radau as R
+
+    y, t, k = ca.SX.sym("y", 1), ca.SX.sym("t"), ca.SX.sym("k")
+    ode, jac = _functions(-k * (y - ca.if_else(t > 1.0, 1.0, 0.0)) + ca.cos(t), y, t, k)
+    refined_after_rejection = []
+    error = R.AdaptiveRadau._error
+
+    def counting(self, x, tt, h, Z, scale, f0, refine):
+        first = float(np.sqrt(np.mean((self.lu_real.solve(f0 + (R.DD @ Z) / h) / scale) ** 2)))
+        if refine and first >= 1.0 and self.stats["n_accepted"] > 0:
+            refined_after_rejection.append(tt)
+        return error(self, x, tt, h, Z, scale, f0, refine)
+
+    monkeypatch.setattr(R.AdaptiveRadau, "_error", counting)
+    stats = []
+    for cls in (R.AdaptiveRadau, CompiledRadau):
+        solver = cls(ode, jac, 100.0, rtol=1e-4, atol=1e-4)
+        solver.integrate(np.array([0.0]), 0.0, np.linspace(0.2, 3.0, 15))
+        stats.append(dict(solver.stats))
+    assert len(refined_after_rejection) >= 5  # the path is driven (12 times when written)
+    assert stats[1] == stats[0]
+
+
 def _apply_operation_lists(pattern: dict, M: np.ndarray) -> np.ndarray:
     """The kernel's factorisation and solves, in numpy from the same operation lists: M^-1 (dense, for the test)."""
     n = M.shape[0]
