@@ -85,13 +85,19 @@ GOAL_WALL_S = {5: 0.05, 40: 0.4}
 GOAL_SPEEDUP = 10.0
 GOAL_CANDIDATE = "radau5-adaptive jit=True"
 
+# the peak is read as VmHWM of /proc/self/status: ru_maxrss after exec keeps the forking parent's peak (the first
+# run of this benchmark reported the parent's 4.5 GB for both)
 _PEAK_RSS = """
-import json, resource, sys
+import json, sys
+def hwm_kb():
+    for line in open("/proc/self/status"):
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1])
 from arecibo_casadi import SteadyWind, original, simulate
 cfg = original().replace(n_elements=int(sys.argv[1]))
-before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+before = hwm_kb()
 sim = simulate(cfg, SteadyWind(speed_m_s=10.0), 70.0, integrator=sys.argv[2], jit=sys.argv[3] == "1")
-print(json.dumps({"before_kb": before, "peak_kb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}))
+print(json.dumps({"before_kb": before, "peak_kb": hwm_kb()}))
 """
 
 
@@ -287,7 +293,7 @@ def main(argv=None) -> int:
         text += [
             "## Peak memory",
             "",
-            "Peak resident set (Linux `ru_maxrss`) of a fresh process running the 70 s base case, and of the same "
+            "Peak resident set (Linux VmHWM) of a fresh process running the 70 s base case, and of the same "
             "process before the run (Python, CasADi, numpy, scipy imported).",
             "",
             markdown_table(pd.DataFrame(memory), ".3g"),
