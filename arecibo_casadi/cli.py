@@ -936,7 +936,7 @@ def cmd_sweep(args) -> int:
 
 def cmd_cache(args) -> int:
     """``arecibo cache list|clear [--store cases|functions|compiled|all]``: the sweeps' cases, the built Functions
-    and the compiled radau5-adaptive kernels."""
+    and the compiled libraries (radau5-adaptive kernels, RK4 steps, Radau stage functions)."""
     from . import fncache
     from .sweep import default_cache_dir
 
@@ -950,7 +950,8 @@ def cmd_cache(args) -> int:
         from .jit import compiled_root
 
         root = compiled_root()
-        stores.append(("compiled radau5 kernel(s)", root, sorted(root.glob("radau5-*.so")) if root.is_dir() else []))
+        libs = sorted([*root.glob("radau5-*.so"), *root.glob("fn-*.so")]) if root.is_dir() else []
+        stores.append(("compiled kernel(s) and Function(s)", root, libs))
     for what, where, files in stores:
         if args.action == "list":
             size = sum(f.stat().st_size for f in files)

@@ -350,7 +350,7 @@ def simulate_failure(
             runners[key] = make_runner(backend, problem, dt, n, options, P)[0]
         P_now = problem.parameters(x_ref, t0, field_.parameters(), p, events)
         try:
-            Z, st = runners[key](z, P_now)
+            Z, st = runners[key].run(z, P_now)
         except RuntimeError as exc:
             raise IntegrationError(
                 f"{integrator} failed in a failure run", time_reached_s=t0, detail=str(exc)[:200]

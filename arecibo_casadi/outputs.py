@@ -49,6 +49,21 @@ def pid_alive(pid: int) -> bool:
     return True
 
 
+def peak_rss_mb() -> float | None:
+    """This process's peak resident memory so far, MB (Linux VmHWM); None where /proc is not there.
+
+    VmHWM, not ``resource.getrusage().ru_maxrss``: after a fork and exec ru_maxrss keeps the parent's peak.
+    """
+    try:
+        with open("/proc/self/status") as status:
+            for line in status:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return None
+
+
 def fallback_dir(prefix: str) -> Path:
     """A fresh folder in the system's temporary directory for results whose own folder failed."""
     return Path(tempfile.mkdtemp(prefix=f"arecibo-{prefix}-"))
@@ -223,4 +238,4 @@ def study_status(folder: Path, names) -> list[dict]:
     return rows
 
 
-__all__ = ["ReportFolder", "ensure_writable_dir", "fallback_dir", "study_status"]
+__all__ = ["ReportFolder", "ensure_writable_dir", "fallback_dir", "peak_rss_mb", "pid_alive", "study_status"]

@@ -24,7 +24,9 @@ built and validated before any case runs.
 :func:`run_case` returns one flat dict: the steady-wind equilibrium figures
 (``static_*``), the run's indicators (``<metric>_avg|rms|peak``, and ``_max``,
 the signed maximum), solver
-statistics, wall times, and ``error`` (empty when the case succeeded). A case
+statistics, wall times, the peak memory of the worker that ran it
+(``worker_peak_rss_mb``, Linux VmHWM over the cases it ran so far, and
+``worker_pid``), and ``error`` (empty when the case succeeded). A case
 that fails is recorded with its error and does not stop the sweep.
 
 :func:`run_sweep` stores every finished case at once as a JSON file named by
@@ -56,6 +58,7 @@ import pandas as pd
 
 from .errors import ConfigError
 from .interrupt import SweepInterrupted  # defined there, where the CLI catches it without importing pandas
+from .outputs import peak_rss_mb
 
 RUN_COLUMNS = {
     "preset": "original",
@@ -393,6 +396,9 @@ def run_case(row: dict) -> dict:
         out["error"] = f"{type(exc).__name__}: {exc}"
         out["traceback"] = traceback.format_exc(limit=3)
     out["case_wall_time_s"] = time.perf_counter() - t0
+    # the peak memory of the process that ran the case (a sweep worker), over every case it ran so far, MB
+    out["worker_pid"] = os.getpid()
+    out["worker_peak_rss_mb"] = peak_rss_mb()
     return out
 
 

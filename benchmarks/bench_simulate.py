@@ -89,29 +89,26 @@ GOAL_CANDIDATE = "radau5-adaptive jit=True"
 # run of this benchmark reported the parent's 4.5 GB for both)
 _PEAK_RSS = """
 import json, sys
-def hwm_kb():
-    for line in open("/proc/self/status"):
-        if line.startswith("VmHWM:"):
-            return int(line.split()[1])
 from arecibo_casadi import SteadyWind, original, simulate
+from arecibo_casadi.outputs import peak_rss_mb
 cfg = original().replace(n_elements=int(sys.argv[1]))
-before = hwm_kb()
+before = peak_rss_mb()
 sim = simulate(cfg, SteadyWind(speed_m_s=10.0), 70.0, integrator=sys.argv[2], jit=sys.argv[3] == "1")
-print(json.dumps({"before_kb": before, "peak_kb": hwm_kb()}))
+print(json.dumps({"before_mb": before, "peak_mb": peak_rss_mb()}))
 """
 
 
 def peak_memory(n: int, integrator: str, jit: bool) -> dict:
     """Peak resident memory (MB) of a fresh process running the 70 s base case, and before the run (its imports,
-    the equilibrium and the built graph not yet: Linux ru_maxrss)."""
+    the equilibrium and the built graph not yet: Linux VmHWM, outputs.peak_rss_mb)."""
     out = subprocess.run(
         [sys.executable, "-c", _PEAK_RSS, str(n), integrator, "1" if jit else "0"],
         capture_output=True,
         text=True,
         check=True,
     )
-    kb = json.loads(out.stdout.strip().splitlines()[-1])
-    return {"peak_mb": kb["peak_kb"] / 1024, "imports_mb": kb["before_kb"] / 1024}
+    mb = json.loads(out.stdout.strip().splitlines()[-1])
+    return {"peak_mb": mb["peak_mb"], "imports_mb": mb["before_mb"]}
 
 
 def run_candidate(config, eq, ref, name, extra, kind, target, budget_s, default_step, repeat=1):

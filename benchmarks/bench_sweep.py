@@ -62,7 +62,7 @@ def main(argv=None) -> int:
     cases = matrix(args.quick)
     cores = os.cpu_count() or 1
     print(f"{len(cases)} distinct cases (70 s runs plus steady equilibria); {cores} cores")
-    times, results = {}, {}
+    times, results, peaks, n_procs = {}, {}, {}, {}
     jit_dir = tempfile.TemporaryDirectory(prefix="bench-sweep-jit-")
     # the compiled solver's kernels go to an empty cache first (cold), then the same again (warm); workers inherit it
     os.environ["ARECIBO_JIT_DIR"] = jit_dir.name
@@ -83,8 +83,12 @@ def main(argv=None) -> int:
             results[label] = res
             failed = int((res.error != "").sum())
             case_s = res.case_wall_time_s.sum()
+            # each worker's peak resident memory (VmHWM at its last case), the largest over the workers, MB
+            peaks[key] = float(res.groupby("worker_pid").worker_peak_rss_mb.max().max())
+            n_procs[key] = int(res.worker_pid.nunique())
         print(
-            f"{label}, {workers} workers {cache_state}: {times[key]:.1f} s ({case_s:.1f} s in cases), {failed} failed"
+            f"{label}, {workers} workers {cache_state}: {times[key]:.1f} s ({case_s:.1f} s in cases), {failed} failed, "
+            f"peak memory of a worker {peaks[key]:.0f} MB"
         )
     jit_dir.cleanup()
     # the two solvers on every case: the largest difference of the position indicators, m
@@ -127,9 +131,18 @@ def main(argv=None) -> int:
                 "integrator, at its default step) and with the compiled radau5-adaptive at its default tolerances "
                 "(`jit`: its kernels compiled into an empty cache, then loaded from it).",
                 "",
-                "| solver | workers | compiled cache | wall time [s] |",
-                "|---|---|---|---|",
-                *[f"| {label} | {w} | {c or '-'} | {t:.1f} |" for (label, w, c), t in times.items()],
+                "| solver | workers | compiled cache | wall time [s] | peak memory of a worker [MB] | processes |",
+                "|---|---|---|---|---|---|",
+                *[
+                    f"| {label} | {w} | {c or '-'} | {t:.1f} | {peaks[label, w, c]:.0f} | {n_procs[label, w, c]} |"
+                    for (label, w, c), t in times.items()
+                ],
+                "",
+                "Peak memory of a worker: for each process that ran cases, the largest resident set it reached (Linux "
+                "VmHWM, read by the sweep at the end of each case: `worker_peak_rss_mb`); the column gives the "
+                "largest over the processes. With "
+                "one worker the sweep runs the cases in the benchmark's own process, so that row's peak also holds "
+                "what the benchmark ran before it; the rows on more workers are fresh worker processes.",
                 "",
                 f"RK4 speed-up {speedup:.2f} on {cores} workers. The two solvers agree on every case's position "
                 f"indicators (avg, rms, peak of each *_m metric) to {agreement:.2g} m "

@@ -117,29 +117,31 @@ def test_exit_2_read_only_folder(tmp_path, capsys):
 
 
 def test_jit_builds_in_the_cache_never_in_the_current_folder(tmp_path, monkeypatch):
-    """Compiler output goes to ARECIBO_JIT_DIR/pid-N; a folder of a dead process is removed by the next compile."""
+    """rk4 --jit compiles its step into ARECIBO_JIT_DIR/compiled once: a second process loads the library (the file
+    is not rebuilt), the current folder stays empty, and a build folder left by a dead process is removed."""
     import shutil
 
     if shutil.which("gcc") is None:
         pytest.skip("no C compiler")
     jit_dir = tmp_path / "jit"
-    stale = jit_dir / "pid-999999999"
+    stale = jit_dir / "compiled" / "build-999999999-xyz"
     stale.mkdir(parents=True)
-    (stale / "tmp_casadi_compiler_shellXXXX.o").write_text("left by a killed run")
+    (stale / "f.c").write_text("left by a killed run")
     work = tmp_path / "cwd"
     work.mkdir()
     env = dict(os.environ, ARECIBO_JIT_DIR=str(jit_dir))
-    r = subprocess.run(
-        [sys.executable, "-m", "arecibo_casadi", "simulate", "--integrator", "rk4", "--jit", "--duration", "1"],
-        cwd=work,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    cmd = [sys.executable, "-m", "arecibo_casadi", "simulate", "--integrator", "rk4", "--jit", "--duration", "1"]
+    r = subprocess.run(cmd, cwd=work, env=env, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert list(work.iterdir()) == []
     assert not stale.exists()
+    (lib,) = (jit_dir / "compiled").glob("fn-rk4_step-*.so")
+    built = lib.stat().st_mtime_ns
+    r = subprocess.run(cmd, cwd=work, env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert [q.name for q in (jit_dir / "compiled").iterdir()] == [lib.name]
+    assert lib.stat().st_mtime_ns == built  # loaded, not compiled again
+    assert list(work.iterdir()) == []
 
 
 def test_exit_2_unreachable_scheduler_within_the_timeout(tmp_path, capsys):

@@ -319,7 +319,7 @@ def simulate(
             for size in sizes:
                 t_offset = done * output_step_s
                 try:
-                    Z, st = runners[size](z, problem.with_offset(P, t_offset))
+                    Z, st = runners[size].run(z, problem.with_offset(P, t_offset))
                 except BaseException as exc:
                     # Ctrl-C may reach us as KeyboardInterrupt, or as the solver failure CasADi made of it
                     if was_interrupt(exc):
@@ -361,7 +361,7 @@ def simulate(
         "description": backend.description,
         "rtol": options.rtol if options.rtol is not None else backend.default_rtol,
         "atol": options.atol if options.atol is not None else backend.default_atol,
-        "step_s": getattr(next(iter(runners.values())), "step_s", options.step_s),
+        "step_s": next(iter(runners.values())).step_s,
         "n_steps": stats.n_steps,
         "n_rhs_evals": stats.n_rhs_evals,
         "n_jac_evals": stats.n_jac_evals,

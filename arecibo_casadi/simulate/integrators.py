@@ -1,11 +1,16 @@
 """Integrators behind one interface: CasADi's (CVODES, IDAS, collocation), our fixed-step RK4, and scipy's.
 
-Every backend turns (problem, output step, number of outputs per chunk, options)
-into a *runner*: a callable ``run(z0, P) -> (Z, stats)`` that integrates one
-chunk of ``n`` output steps from local time 0 and returns the states at the
-``n`` output times (columns) and a :class:`ChunkStats`. Runners of the CasADi
-backends are cached, so every chunk and every run with the same shape reuses
-one integrator Function (the rule: build CasADi Functions once).
+The contract, in the spirit of ``scipy.integrate.OdeSolver``: a registered
+:class:`Backend` names a :class:`Runner` subclass; ``make_runner`` builds one
+for (problem, output step, outputs per chunk, :class:`SolverOptions`), and its
+``run(z0, P)`` integrates one chunk of ``n`` output steps from local time 0 and
+returns a :class:`ChunkResult` (the states at the ``n`` output times, columns,
+and a :class:`ChunkStats`). A runner keeps its solver state on the instance.
+CasADi Functions behind the runners are cached by shape, so every chunk and
+every run with the same shape reuses one (the rule: build CasADi Functions
+once); with ``jit`` the compiled RK4 step and Radau stage function come from
+the shared on-disk cache (:func:`arecibo_casadi.jit.compiled_function`).
+:func:`register` adds an integrator.
 
 ``INTEGRATORS`` maps the public names to backends:
 
@@ -27,18 +32,20 @@ scipy-radau ...    ``scipy.integrate`` Radau, BDF, LSODA (CasADi Jacobian),
 
 from __future__ import annotations
 
+import abc
 import functools
 import json
 import math
 import time
 from dataclasses import dataclass, field
+from typing import ClassVar, NamedTuple
 
 import casadi as ca
 import numpy as np
 
 from ..errors import ConfigError, IntegrationError
 from ..geometry import TOWER_ANGLES_RAD
-from ..jit import jit_options
+from ..jit import compiled_function
 from .problem import Problem, ProblemShape, build_problem
 
 #: RK4's stability boundary on the imaginary axis, |h lambda| <= 2 sqrt(2)
@@ -105,18 +112,73 @@ class ChunkStats:
         self.last_step_s = other.last_step_s if other.last_step_s is not None else self.last_step_s
 
 
+class ChunkResult(NamedTuple):
+    """What a runner returns for one chunk: the states at the output times and the solver's counters.
+
+    ``states`` has shape (nx, n): column i is the displacement from the start state (m, rad, m/s, rad/s) at
+    local time (i + 1) dt_out.
+    """
+
+    states: np.ndarray
+    stats: ChunkStats
+
+
+class Runner(abc.ABC):
+    """The integrator contract: one integrator prepared for one problem, output step and chunk length.
+
+    ``Runner(problem, dt_out, n, options, backend, P)`` builds what the integrator needs (CasADi Functions,
+    compiled kernels, step sizes); :func:`make_runner` times that as build time. :meth:`run` then integrates
+    one chunk of ``n`` output steps from local time 0, as often as the caller likes: the chunks of one run
+    differ only in ``P`` (the time offset, failure events). A runner keeps its solver state on the instance
+    (a Jacobian and step size carried from one chunk to the next), so a runner serves one run.
+
+    Subclasses implement :meth:`_integrate`; :meth:`run` checks the shape of what it returns. ``P`` in the
+    constructor is the first chunk's parameter vector (for a step bound from the cable modes); it may be None.
+    """
+
+    #: the fixed step h (s) that divides the output step; None for adaptive integrators
+    step_s: float | None = None
+
+    def __init__(
+        self, problem: Problem, dt_out: float, n: int, options: SolverOptions, backend: Backend, P=None
+    ) -> None:
+        self.problem, self.dt_out, self.n, self.options, self.backend = problem, dt_out, n, options, backend
+        #: the tolerances in force (the options', else the backend's defaults); None for fixed-step integrators
+        self.rtol = options.rtol if options.rtol is not None else backend.default_rtol
+        self.atol = options.atol if options.atol is not None else backend.default_atol
+
+    def run(self, z0: np.ndarray, P: np.ndarray) -> ChunkResult:
+        """Integrate one chunk from the displacement ``z0`` at local time 0 with parameters ``P``."""
+        Z, stats = self._integrate(np.asarray(z0, float), P)
+        Z = np.asarray(Z, float)
+        if Z.shape != (self.problem.nx, self.n):
+            raise IntegrationError(
+                f"{self.backend.name} returned states of shape {Z.shape}",
+                time_reached_s=float(P[self.problem.nx]),
+                detail=f"expected ({self.problem.nx}, {self.n})",
+            )
+        return ChunkResult(Z, stats)
+
+    @abc.abstractmethod
+    def _integrate(self, z0: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, ChunkStats]:
+        """The states at the n output times (columns) and the counters of this chunk."""
+
+
 @dataclass(frozen=True)
 class Backend:
-    """An integrator: its name, whether it is adaptive, its defaults and a runner factory."""
+    """A registered integrator: its name, its kind, its defaults and its :class:`Runner` class."""
 
     name: str
     adaptive: bool
     description: str
-    make_runner: object  # (problem, dt_out, n, options, backend, P) -> run(z0, P) -> (Z, ChunkStats)
+    runner: type[Runner]
     default_rtol: float | None = None
     default_atol: float | None = None
+    #: whether ``jit`` compiles something of this integrator (else the option is refused)
+    jit: bool = False
 
     def check_options(self, options: SolverOptions, output_step_s: float) -> None:
+        """Refuse the options this integrator does not use (ConfigError naming the field)."""
         if self.adaptive and options.step_s is not None:
             raise ConfigError(
                 "step_s", options.step_s, f"not used by the adaptive integrator {self.name}; give rtol/atol"
@@ -127,10 +189,9 @@ class Backend:
             )
         if not self.adaptive and options.step_s is not None and options.step_s > output_step_s * (1 + 1e-12):
             raise ConfigError("step_s", options.step_s, f"at most the output step {output_step_s} s")
-        if options.jit and self.name not in ("rk4", "radau5", "radau5-adaptive"):
-            raise ConfigError(
-                "jit", True, "only for rk4, radau5 and radau5-adaptive (casadi-notes: no gain inside CVODES)"
-            )
+        if options.jit and not self.jit:
+            with_jit = ", ".join(b.name for b in INTEGRATORS.values() if b.jit)
+            raise ConfigError("jit", True, f"only for {with_jit} (casadi-notes: no gain inside CVODES)")
 
 
 # --------------------------------------------------------------------------- CasADi plugins
@@ -162,54 +223,72 @@ def _casadi_integrator_cached(shape: ProblemShape, plugin: str, dt_out: float, n
     return ca.integrator(f"{plugin}_{n}", plugin, dae, 0.0, grid, json.loads(opts_json))
 
 
-def _sundials_runner(plugin: str, method: str | None):
-    def make(problem: Problem, dt_out: float, n: int, options: SolverOptions, backend: Backend, P=None):
+class SundialsRunner(Runner):
+    """CVODES or IDAS through ``casadi.integrator`` with the exact sparse Jacobian (csparse)."""
+
+    plugin: ClassVar[str] = "cvodes"
+    method: ClassVar[str | None] = None
+
+    def __init__(self, problem, dt_out, n, options, backend, P=None):
+        super().__init__(problem, dt_out, n, options, backend, P)
         opts = {
-            "reltol": options.rtol if options.rtol is not None else backend.default_rtol,
-            "abstol": options.atol if options.atol is not None else backend.default_atol,
+            "reltol": self.rtol,
+            "abstol": self.atol,
             "max_num_steps": options.max_steps,
             "linear_solver": "csparse",  # the Jacobian is sparse (cable chains)
             "show_eval_warnings": False,
         }
-        if method is not None:
-            opts["linear_multistep_method"] = method
+        if self.method is not None:
+            opts["linear_multistep_method"] = self.method
         if options.max_order is not None:
             opts["max_order"] = options.max_order
-        elif method == "bdf" or plugin == "idas":
+        elif self.method == "bdf" or self.plugin == "idas":
             # casadi-notes: BDF orders above 2 are not A-stable and the lightly damped cable modes sit near
             # the imaginary axis; 5 is CVODES's own default and is kept (it wins at tight tolerances, see
             # docs/results/benchmark_simulate.md); users cap it with max_order
             opts["max_order"] = 5
-        integ = _casadi_integrator(problem.shape, plugin, dt_out, n, opts)
+        self._integrator = _casadi_integrator(problem.shape, self.plugin, dt_out, n, opts)
 
-        def run(z0, P):
-            res = integ(x0=z0, p=P)
-            return np.asarray(res["xf"]), _sundials_stats(integ.stats())
-
-        return run
-
-    return make
+    def _integrate(self, z0, P):
+        res = self._integrator(x0=z0, p=P)
+        return np.asarray(res["xf"]), _sundials_stats(self._integrator.stats())
 
 
-def _collocation_runner(problem: Problem, dt_out: float, n: int, options: SolverOptions, backend: Backend, P=None):
-    h = _fixed_step(problem, dt_out, options, safety=None, default=dt_out / 5)
-    k = int(round(dt_out / h))
-    opts = {
-        "number_of_finite_elements": n * k,  # counts over the whole horizon (casadi-notes)
-        "collocation_scheme": "radau",
-        "interpolation_order": 3,
-        "rootfinder": "newton",
-        # Newton's default abstol 1e-12 on the stage equations (accelerations) is below round-off here
-        "rootfinder_options": {"abstol": 1e-8},
-        "show_eval_warnings": False,
-    }
-    integ = _casadi_integrator(problem.shape, "collocation", dt_out, n, opts)
+class CvodesBdfRunner(SundialsRunner):
+    plugin, method = "cvodes", "bdf"
 
-    def run(z0, P):
-        res = integ(x0=z0, p=P)
-        return np.asarray(res["xf"]), ChunkStats(n_steps=n * k, n_rhs_evals=int(integ.stats().get("n_call_dae", 0)))
 
-    return run
+class CvodesAdamsRunner(SundialsRunner):
+    plugin, method = "cvodes", "adams"
+
+
+class IdasRunner(SundialsRunner):
+    plugin, method = "idas", None
+
+
+class CollocationRunner(Runner):
+    """CasADi's Radau collocation integrator, fixed steps (default dt_out / 5), Newton per step."""
+
+    def __init__(self, problem, dt_out, n, options, backend, P=None):
+        super().__init__(problem, dt_out, n, options, backend, P)
+        h = _fixed_step(problem, dt_out, options, safety=None, default=dt_out / 5)
+        self.k = int(round(dt_out / h))
+        self.step_s = h
+        opts = {
+            "number_of_finite_elements": n * self.k,  # counts over the whole horizon (casadi-notes)
+            "collocation_scheme": "radau",
+            "interpolation_order": 3,
+            "rootfinder": "newton",
+            # Newton's default abstol 1e-12 on the stage equations (accelerations) is below round-off here
+            "rootfinder_options": {"abstol": 1e-8},
+            "show_eval_warnings": False,
+        }
+        self._integrator = _casadi_integrator(problem.shape, "collocation", dt_out, n, opts)
+
+    def _integrate(self, z0, P):
+        res = self._integrator(x0=z0, p=P)
+        n_rhs = int(self._integrator.stats().get("n_call_dae", 0))
+        return np.asarray(res["xf"]), ChunkStats(n_steps=self.n * self.k, n_rhs_evals=n_rhs)
 
 
 # --------------------------------------------------------------------------- fixed-step RK4
@@ -249,6 +328,10 @@ def _fixed_step(problem, dt_out, options: SolverOptions, *, safety: float | None
     return dt_out / k
 
 
+#: the RK4 step's compiler flags with ``jit`` (the step is compiled once per shape and step into the shared cache)
+RK4_FLAGS = ("-O2",)
+
+
 @functools.lru_cache(maxsize=32)
 def _rk4_chunk(shape: ProblemShape, h: float, k: int, n: int, jit: bool) -> ca.Function:
     """n output steps of k RK4 steps of size h; state [z; t] (t local). Built from Functions, not expanded."""
@@ -259,53 +342,61 @@ def _rk4_chunk(shape: ProblemShape, h: float, k: int, n: int, jit: bool) -> ca.F
     k2 = f(z + 0.5 * h * k1, t + 0.5 * h, P)
     k3 = f(z + 0.5 * h * k2, t + 0.5 * h, P)
     k4 = f(z + h * k3, t + h, P)
-    opts = jit_options("-O2") if jit else {}
     step = ca.Function(
-        "rk4_step", [ca.vertcat(z, t), P], [ca.vertcat(z + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4), t + h)], opts
+        "rk4_step", [ca.vertcat(z, t), P], [ca.vertcat(z + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4), t + h)]
     )
+    if jit:
+        step = compiled_function(step, *RK4_FLAGS)
     return step.fold(k).mapaccum("rk4_chunk", n)
 
 
-def _rk4_runner(problem: Problem, dt_out: float, n: int, options: SolverOptions, backend: Backend, P=None):
-    h = _fixed_step(problem, dt_out, options, safety=0.9, default=dt_out, P=P)
-    k = int(round(dt_out / h))
-    chunk = _rk4_chunk(problem.shape, h, k, n, options.jit)
+class Rk4Runner(Runner):
+    """Classic RK4 at a fixed step (default: 0.9 of its stability limit on the cable modes, dividing dt_out)."""
 
-    def run(z0, P):
-        out = np.asarray(chunk(np.append(z0, 0.0), P))
-        return out[:-1, :], ChunkStats(n_steps=n * k, n_rhs_evals=4 * n * k, last_order=4, last_step_s=h)
+    def __init__(self, problem, dt_out, n, options, backend, P=None):
+        super().__init__(problem, dt_out, n, options, backend, P)
+        self.step_s = _fixed_step(problem, dt_out, options, safety=0.9, default=dt_out, P=P)
+        self.k = int(round(dt_out / self.step_s))
+        self._chunk = _rk4_chunk(problem.shape, self.step_s, self.k, n, options.jit)
 
-    run.step_s = h
-    return run
+    def _integrate(self, z0, P):
+        out = np.asarray(self._chunk(np.append(z0, 0.0), P))
+        steps = self.n * self.k
+        return out[:-1, :], ChunkStats(n_steps=steps, n_rhs_evals=4 * steps, last_order=4, last_step_s=self.step_s)
 
 
 # --------------------------------------------------------------------------- Radau IIA, frozen Jacobian
 
 
-def _radau_runner(problem: Problem, dt_out: float, n: int, options: SolverOptions, backend: Backend, P=None):
-    from .radau import FrozenRadau
+class FixedRadauRunner(Runner):
+    """Radau IIA at a fixed step with a frozen exact Jacobian (:class:`.radau.FrozenRadau`)."""
 
-    # default step 0.1 s (at most the output step): 4e-7 m from the reference at 5 to 40 elements
-    # (docs/results/benchmark_simulate.md); halving it gains a factor of 30 in error for twice the time
-    h = _fixed_step(problem, dt_out, options, safety=None, default=min(dt_out, 0.1))
-    k = int(round(dt_out / h))
-    state = {"solver": None}
-    from .radau import _stage_map
+    def __init__(self, problem, dt_out, n, options, backend, P=None):
+        super().__init__(problem, dt_out, n, options, backend, P)
+        from .radau import _stage_map
 
-    _stage_map(problem.shape, options.jit)  # build (and with jit compile) now: build time, not run time
+        # default step 0.1 s (at most the output step): 4e-7 m from the reference at 5 to 40 elements
+        # (docs/results/benchmark_simulate.md); halving it gains a factor of 30 in error for twice the time
+        self.step_s = _fixed_step(problem, dt_out, options, safety=None, default=min(dt_out, 0.1))
+        self.k = int(round(dt_out / self.step_s))
+        _stage_map(problem.shape, options.jit)  # build (and with jit compile) now: build time, not run time
+        self._solver = None
 
-    def run(z0, P):
-        # one solver per run (a runner serves one simulate call): chunks differ only in their time offset
-        solver = state["solver"]
+    def _integrate(self, z0, P):
+        from .radau import FrozenRadau
+
+        # one solver per run: chunks differ only in their time offset
+        h, k, n, problem = self.step_s, self.k, self.n, self.problem
         before = (0, 0, 0, 0, 0)
-        if solver is None:
-            solver = state["solver"] = FrozenRadau(problem, P, h, jit=options.jit)
-            solver.factorise(np.asarray(z0, float), 0.0)
+        if self._solver is None:
+            self._solver = FrozenRadau(problem, P, h, jit=self.options.jit)
+            self._solver.factorise(z0, 0.0)
         else:
-            before = solver.counters()
+            before = self._solver.counters()
+        solver = self._solver
         solver.set_parameters(P)
         out = np.empty((len(z0), n))
-        z = np.asarray(z0, float)
+        z = z0
         for i in range(n):
             for j in range(k):
                 z_new = solver.step(z, (i * k + j) * h)
@@ -316,16 +407,12 @@ def _radau_runner(problem: Problem, dt_out: float, n: int, options: SolverOption
                     )
                 z = z_new
             out[:, i] = z
-        after = solver.counters()
-        d = [a - b for a, b in zip(after, before, strict=True)]
+        d = [a - b for a, b in zip(solver.counters(), before, strict=True)]
         stats = ChunkStats(
             n_steps=n * k, n_rhs_evals=d[0], n_jac_evals=d[1], n_lin_setups=d[2], last_order=5, last_step_s=h
         )
         stats.extra = {"newton_iterations": d[3], "jacobian_refreshes": d[4]}
         return out, stats
-
-    run.step_s = h
-    return run
 
 
 #: radau5-adaptive keeps h, and so its LU factors, while the controller's h_new / h is in [0.8, 1.5] (radau5.f's
@@ -334,36 +421,53 @@ def _radau_runner(problem: Problem, dt_out: float, n: int, options: SolverOption
 #: 0.23 s compiled; at 5 elements 674 against 104 LU (measured on this 2-core machine, docs/integrators.md)
 KEEP_STEP = (0.8, 1.5)
 
+#: radau5-adaptive refreshes the Jacobian when simplified Newton's contraction rate exceeds 0.1 (radau5.f's THET,
+#: WORK(3): "increase WORK(3), to 0.1 say, when Jacobian evaluations are costly"; its default is 0.001). Here the
+#: Jacobian is evaluated in CasADi's virtual machine while the compiled loop does the rest, so it is the costly part:
+#: on the release at 20 elements, rtol 1e-4, 0.001 took 7.2 s with 10417 Jacobians for 14563 steps, 0.1 1.65 s with
+#: 69 for 16375 steps (6.1e-7 m against 1.2e-6 m from the reference); on the base case at 40 elements 0.27 s against
+#: 0.22 s, at 5 elements 0.04 s against 0.02 s, each at the same error (measured on this 2-core machine)
+JAC_RATE = 0.1
 
-def _adaptive_radau_runner(problem: Problem, dt_out: float, n: int, options: SolverOptions, backend: Backend, P=None):
-    from .radau import AdaptiveRadau
 
-    solver_class = AdaptiveRadau
-    if options.jit:
-        # the same solver with its loop in C (radau_compiled): compiled (or loaded from the cache) now, so the
-        # compilation is build time, not run time
-        from .radau_compiled import CompiledRadau, kernel_for
+class AdaptiveRadauRunner(Runner):
+    """Radau IIA with error control: :class:`.radau.AdaptiveRadau`, or with ``jit`` its compiled loop."""
 
-        kernel_for(problem.ode)
-        solver_class = CompiledRadau
-    rtol = options.rtol if options.rtol is not None else backend.default_rtol
-    atol = options.atol if options.atol is not None else backend.default_atol
-    state = {"solver": None}
+    def __init__(self, problem, dt_out, n, options, backend, P=None):
+        super().__init__(problem, dt_out, n, options, backend, P)
+        from .radau import AdaptiveRadau
 
-    def run(z0, P):
-        solver = state["solver"]
+        self._solver_class = AdaptiveRadau
+        if options.jit:
+            # the same solver with its loop in C (radau_compiled): compiled (or loaded from the cache) now, so the
+            # compilation is build time, not run time
+            from .radau_compiled import CompiledRadau, kernel_for
+
+            kernel_for(problem.ode)
+            self._solver_class = CompiledRadau
+        self._solver = None
+
+    def _integrate(self, z0, P):
+        solver = self._solver
         if solver is None:
-            solver = state["solver"] = solver_class(
-                problem.ode, problem.jac, P, rtol=rtol, atol=atol, max_steps=options.max_steps, keep_step=KEEP_STEP
+            solver = self._solver = self._solver_class(
+                self.problem.ode,
+                self.problem.jac,
+                P,
+                rtol=self.rtol,
+                atol=self.atol,
+                max_steps=self.options.max_steps,
+                keep_step=KEEP_STEP,
+                jac_rate=JAC_RATE,
             )
         else:
             solver.set_parameters(P)
         before = dict(solver.stats)
         try:
-            out = solver.integrate(np.asarray(z0, float), 0.0, dt_out * np.arange(1, n + 1))
+            out = solver.integrate(z0, 0.0, self.dt_out * np.arange(1, self.n + 1))
         except RuntimeError as exc:
             raise IntegrationError(
-                "radau5-adaptive failed", time_reached_s=float(P[problem.nx]), detail=str(exc)
+                "radau5-adaptive failed", time_reached_s=float(P[self.problem.nx]), detail=str(exc)
             ) from exc
         d = {k: solver.stats[k] - before[k] for k in solver.stats}
         stats = ChunkStats(
@@ -379,74 +483,89 @@ def _adaptive_radau_runner(problem: Problem, dt_out: float, n: int, options: Sol
         stats.extra = {"newton_iterations": d["n_newton"]}
         return out, stats
 
-    return run
-
 
 # --------------------------------------------------------------------------- scipy
 
 
-def _scipy_runner(method: str):
-    def make(problem: Problem, dt_out: float, n: int, options: SolverOptions, backend: Backend, P=None):
-        rtol = options.rtol if options.rtol is not None else backend.default_rtol
-        atol = options.atol if options.atol is not None else backend.default_atol
-        ode, jac = problem.ode, problem.jac
-        implicit = method in ("Radau", "BDF", "LSODA")
+class ScipyRunner(Runner):
+    """A ``scipy.integrate.OdeSolver`` stepped to the output times (dense output), the CasADi Jacobian given."""
 
-        def run(z0, P):
-            counts = {"rhs": 0, "jac": 0}
+    method: ClassVar[str] = "Radau"
 
-            def fun(t, z):
-                counts["rhs"] += 1
-                return np.asarray(ode(z, t, P)).ravel()
+    def _integrate(self, z0, P):
+        import scipy.integrate  # imported here: it costs 0.3 s of every command's start-up
+        import scipy.sparse
 
-            def jacobian(t, z):
-                counts["jac"] += 1
-                j = jac(z, t, P)
-                if method == "LSODA":
-                    return np.asarray(ca.densify(j))
-                return scipy.sparse.csc_matrix(j.sparse())
+        method, n, dt_out = self.method, self.n, self.dt_out
+        ode, jac = self.problem.ode, self.problem.jac
+        counts = {"rhs": 0, "jac": 0}
 
-            kw = {"rtol": rtol, "atol": atol}
-            if implicit:
-                kw["jac"] = jacobian
-            import scipy.integrate  # imported here: it costs 0.3 s of every command's start-up
+        def fun(t, z):
+            counts["rhs"] += 1
+            return np.asarray(ode(z, t, P)).ravel()
 
-            solver = getattr(scipy.integrate, method)(fun, 0.0, np.asarray(z0, float), n * dt_out, **kw)
-            grid = dt_out * np.arange(1, n + 1)
-            out = np.empty((len(z0), n))
-            i, steps = 0, 0
-            while i < n:
-                message = solver.step()
-                steps += 1
-                if solver.status == "failed":
-                    raise IntegrationError(f"scipy {method} failed", time_reached_s=solver.t, detail=str(message))
-                if steps > options.max_steps:
-                    raise IntegrationError(f"scipy {method} took more than max_steps", time_reached_s=solver.t)
-                if i < n and grid[i] <= solver.t:
-                    dense = solver.dense_output()
-                    j = i
-                    while j < n and grid[j] <= solver.t:
-                        j += 1
-                    out[:, i:j] = dense(grid[i:j]) if j - i > 1 else dense(grid[i])[:, None]
-                    i = j
-            stats = ChunkStats(
-                n_steps=steps,
-                n_rhs_evals=counts["rhs"],
-                n_jac_evals=counts["jac"],
-                n_lin_setups=int(getattr(solver, "nlu", 0)),
-                last_step_s=float(solver.step_size) if solver.step_size is not None else None,
-            )
-            return out, stats
+        def jacobian(t, z):
+            counts["jac"] += 1
+            j = jac(z, t, P)
+            if method == "LSODA":
+                return np.asarray(ca.densify(j))
+            return scipy.sparse.csc_matrix(j.sparse())
 
-        return run
+        kw = {"rtol": self.rtol, "atol": self.atol}
+        if method in ("Radau", "BDF", "LSODA"):
+            kw["jac"] = jacobian
+        solver = getattr(scipy.integrate, method)(fun, 0.0, z0, n * dt_out, **kw)
+        grid = dt_out * np.arange(1, n + 1)
+        out = np.empty((len(z0), n))
+        i, steps = 0, 0
+        while i < n:
+            message = solver.step()
+            steps += 1
+            if solver.status == "failed":
+                raise IntegrationError(f"scipy {method} failed", time_reached_s=solver.t, detail=str(message))
+            if steps > self.options.max_steps:
+                raise IntegrationError(f"scipy {method} took more than max_steps", time_reached_s=solver.t)
+            if grid[i] <= solver.t:
+                dense = solver.dense_output()
+                j = i
+                while j < n and grid[j] <= solver.t:
+                    j += 1
+                out[:, i:j] = dense(grid[i:j]) if j - i > 1 else dense(grid[i])[:, None]
+                i = j
+        stats = ChunkStats(
+            n_steps=steps,
+            n_rhs_evals=counts["rhs"],
+            n_jac_evals=counts["jac"],
+            n_lin_setups=int(getattr(solver, "nlu", 0)),
+            last_step_s=float(solver.step_size) if solver.step_size is not None else None,
+        )
+        return out, stats
 
-    return make
+
+class ScipyRadauRunner(ScipyRunner):
+    method = "Radau"
+
+
+class ScipyBdfRunner(ScipyRunner):
+    method = "BDF"
+
+
+class ScipyLsodaRunner(ScipyRunner):
+    method = "LSODA"
+
+
+class ScipyRk45Runner(ScipyRunner):
+    method = "RK45"
+
+
+class ScipyDop853Runner(ScipyRunner):
+    method = "DOP853"
 
 
 # --------------------------------------------------------------------------- Hairer's RADAU5 (assimulo)
 
 
-def _assimulo_runner(problem: Problem, dt_out: float, n: int, options: SolverOptions, backend: Backend, P=None):
+class AssimuloRadau5Runner(Runner):
     """Hairer and Wanner's RADAU5 (assimulo's Radau5ODE, the C translation of radau5.f) with the CasADi right-hand
     side and Jacobian, driven from Python: the reference implementation our radau5-adaptive is held against.
 
@@ -454,22 +573,24 @@ def _assimulo_runner(problem: Problem, dt_out: float, n: int, options: SolverOpt
     states, and at 714 states sparse 7.3 s where the issue measured 100 s dense; 70 s base case, rtol 1e-4).
     radau5.f maps the tolerances it is given to 0.1 rtol^(2/3) (and atol in proportion) before use.
     """
-    try:
-        from assimulo.problem import Explicit_Problem
-        from assimulo.solvers import Radau5ODE
-    except ImportError:
-        raise ConfigError(
-            "integrator", backend.name, "installed with the assimulo extra (pip install 'arecibo_casadi[assimulo]')"
-        ) from None
-    import scipy.sparse
 
-    rtol = options.rtol if options.rtol is not None else backend.default_rtol
-    atol = options.atol if options.atol is not None else backend.default_atol
-    ode, jac = problem.ode, problem.jac
-    sparse = problem.nx > 200
-    nnz = int(jac.sparsity_out(0).nnz())
+    def __init__(self, problem, dt_out, n, options, backend, P=None):
+        super().__init__(problem, dt_out, n, options, backend, P)
+        try:
+            from assimulo.problem import Explicit_Problem
+            from assimulo.solvers import Radau5ODE
+        except ImportError:
+            raise ConfigError(
+                "integrator", backend.name, "installed with the assimulo extra (pip install 'arecibo_casadi[assimulo]')"
+            ) from None
+        self._problem_class, self._solver_class = Explicit_Problem, Radau5ODE
+        self.sparse = problem.nx > 200
+        self.nnz = int(problem.jac.sparsity_out(0).nnz())
 
-    def run(z0, P):
+    def _integrate(self, z0, P):
+        import scipy.sparse
+
+        ode, jac, sparse = self.problem.ode, self.problem.jac, self.sparse
         counts = {"rhs": 0, "jac": 0}
         p_dm = ca.DM(P)
 
@@ -482,28 +603,27 @@ def _assimulo_runner(problem: Problem, dt_out: float, n: int, options: SolverOpt
             j = jac(z, t, p_dm)
             return scipy.sparse.csc_matrix(j.sparse()) if sparse else np.asarray(ca.densify(j))
 
-        prob = Explicit_Problem(fun, np.asarray(z0, float), 0.0)
+        prob = self._problem_class(fun, z0, 0.0)
         prob.jac = jacobian
         if sparse:
-            prob.jac_nnz = nnz
-        solver = Radau5ODE(prob)
+            prob.jac_nnz = self.nnz
+        solver = self._solver_class(prob)
         solver.usejac = True
         solver.linear_solver = "SPARSE" if sparse else "DENSE"
-        solver.rtol, solver.atol = rtol, atol
-        solver.maxsteps = options.max_steps
+        solver.rtol, solver.atol = self.rtol, self.atol
+        solver.maxsteps = self.options.max_steps
         solver.verbosity = 50  # quiet
         solver.report_continuously = False
-        grid = dt_out * np.arange(1, n + 1)
+        grid = self.dt_out * np.arange(1, self.n + 1)
         try:
-            t, y = solver.simulate(n * dt_out, ncp_list=list(grid))
+            t, y = solver.simulate(self.n * self.dt_out, ncp_list=list(grid))
         except Exception as exc:  # assimulo raises its own exception classes
             raise IntegrationError(
-                "assimulo-radau5 failed", time_reached_s=float(P[problem.nx]) + float(solver.t), detail=str(exc)
+                "assimulo-radau5 failed", time_reached_s=float(P[self.problem.nx]) + float(solver.t), detail=str(exc)
             ) from exc
         t, y = np.asarray(t), np.asarray(y)
         # the solution at the grid times (assimulo also returns t0 and may repeat the end point)
         idx = [int(np.argmin(np.abs(t - g))) for g in grid]
-        out = y[idx].T
         st = solver.statistics
         stats = ChunkStats(
             n_steps=int(st["nsteps"]),
@@ -514,103 +634,95 @@ def _assimulo_runner(problem: Problem, dt_out: float, n: int, options: SolverOpt
             n_nonlinear_failures=int(st["nnfails"]),
             last_order=5,
         )
-        return out, stats
-
-    return run
+        return y[idx].T, stats
 
 
 # --------------------------------------------------------------------------- registry
 
+#: the registry: public name -> Backend (the CLI's --integrator choices, the sweep's integrator column)
+INTEGRATORS: dict[str, Backend] = {}
 
-INTEGRATORS: dict[str, Backend] = {
-    b.name: b
-    for b in (
-        Backend(
-            "cvodes-bdf",
-            True,
-            "CVODES BDF (orders 1-5), Newton, exact sparse Jacobian",
-            _sundials_runner("cvodes", "bdf"),
-            1e-6,
-            1e-9,
-        ),
-        Backend(
-            "cvodes-adams",
-            True,
-            "CVODES Adams-Moulton (orders 1-12), Newton, exact Jacobian",
-            _sundials_runner("cvodes", "adams"),
-            1e-6,
-            1e-9,
-        ),
-        Backend(
-            "idas", True, "IDAS BDF on the ODE as a DAE, exact Jacobian", _sundials_runner("idas", None), 1e-6, 1e-9
-        ),
-        Backend(
-            "collocation",
-            False,
-            "CasADi Radau IIA collocation (order 5), fixed step, Newton per step",
-            _collocation_runner,
-        ),
-        Backend("rk4", False, "classic RK4, fixed step (the thesis's method), mapaccum", _rk4_runner),
-        Backend(
-            "radau5",
-            False,
-            "Radau IIA (order 5, L-stable), fixed step, simplified Newton with a frozen exact Jacobian",
-            _radau_runner,
-        ),
-        Backend(
-            "radau5-adaptive",
-            True,
-            "Radau IIA (order 5, L-stable) with error control, the RADAU5 scheme (radau.AdaptiveRadau)",
-            _adaptive_radau_runner,
-            1e-6,
-            1e-8,
-        ),
-        Backend(
-            "assimulo-radau5",
-            True,
-            "Hairer's RADAU5 (assimulo's C translation of radau5.f; the assimulo extra), CasADi Jacobian",
-            _assimulo_runner,
-            1e-6,
-            1e-9,
-        ),
-        Backend(
-            "scipy-radau",
-            True,
-            "scipy Radau IIA (order 5) with the CasADi sparse Jacobian",
-            _scipy_runner("Radau"),
-            1e-6,
-            1e-9,
-        ),
-        Backend(
-            "scipy-bdf",
-            True,
-            "scipy BDF (NDF orders 1-5) with the CasADi sparse Jacobian",
-            _scipy_runner("BDF"),
-            1e-6,
-            1e-9,
-        ),
-        Backend(
-            "scipy-lsoda",
-            True,
-            "scipy LSODA (Adams/BDF switching) with the CasADi dense Jacobian",
-            _scipy_runner("LSODA"),
-            1e-6,
-            1e-9,
-        ),
-        Backend("scipy-rk45", True, "scipy RK45 (Dormand-Prince 5(4)), explicit", _scipy_runner("RK45"), 1e-6, 1e-9),
-        Backend("scipy-dop853", True, "scipy DOP853 (order 8), explicit", _scipy_runner("DOP853"), 1e-6, 1e-9),
-    )
-}
+
+def register(backend: Backend) -> Backend:
+    """Add ``backend`` to :data:`INTEGRATORS` (a ValueError if the name is taken); returns it."""
+    if not (isinstance(backend.runner, type) and issubclass(backend.runner, Runner)):
+        raise TypeError(f"{backend.name}: runner must be a Runner subclass, not {backend.runner!r}")
+    if backend.name in INTEGRATORS:
+        raise ValueError(f"an integrator named {backend.name!r} is registered already")
+    INTEGRATORS[backend.name] = backend
+    return backend
+
+
+for _b in (
+    Backend("cvodes-bdf", True, "CVODES BDF (orders 1-5), Newton, exact sparse Jacobian", CvodesBdfRunner, 1e-6, 1e-9),
+    Backend(
+        "cvodes-adams",
+        True,
+        "CVODES Adams-Moulton (orders 1-12), Newton, exact Jacobian",
+        CvodesAdamsRunner,
+        1e-6,
+        1e-9,
+    ),
+    Backend("idas", True, "IDAS BDF on the ODE as a DAE, exact Jacobian", IdasRunner, 1e-6, 1e-9),
+    Backend(
+        "collocation", False, "CasADi Radau IIA collocation (order 5), fixed step, Newton per step", CollocationRunner
+    ),
+    Backend("rk4", False, "classic RK4, fixed step (the thesis's method), mapaccum", Rk4Runner, jit=True),
+    Backend(
+        "radau5",
+        False,
+        "Radau IIA (order 5, L-stable), fixed step, simplified Newton with a frozen exact Jacobian",
+        FixedRadauRunner,
+        jit=True,
+    ),
+    Backend(
+        "radau5-adaptive",
+        True,
+        "Radau IIA (order 5, L-stable) with error control, the RADAU5 scheme (radau.AdaptiveRadau)",
+        AdaptiveRadauRunner,
+        1e-6,
+        1e-8,
+        jit=True,
+    ),
+    Backend(
+        "assimulo-radau5",
+        True,
+        "Hairer's RADAU5 (assimulo's C translation of radau5.f; the assimulo extra), CasADi Jacobian",
+        AssimuloRadau5Runner,
+        1e-6,
+        1e-9,
+    ),
+    Backend(
+        "scipy-radau", True, "scipy Radau IIA (order 5) with the CasADi sparse Jacobian", ScipyRadauRunner, 1e-6, 1e-9
+    ),
+    Backend(
+        "scipy-bdf", True, "scipy BDF (NDF orders 1-5) with the CasADi sparse Jacobian", ScipyBdfRunner, 1e-6, 1e-9
+    ),
+    Backend(
+        "scipy-lsoda",
+        True,
+        "scipy LSODA (Adams/BDF switching) with the CasADi dense Jacobian",
+        ScipyLsodaRunner,
+        1e-6,
+        1e-9,
+    ),
+    Backend("scipy-rk45", True, "scipy RK45 (Dormand-Prince 5(4)), explicit", ScipyRk45Runner, 1e-6, 1e-9),
+    Backend("scipy-dop853", True, "scipy DOP853 (order 8), explicit", ScipyDop853Runner, 1e-6, 1e-9),
+):
+    register(_b)
 
 
 def get_backend(name: str) -> Backend:
+    """The registered integrator ``name`` (a ConfigError listing the names otherwise)."""
     if name not in INTEGRATORS:
         raise ConfigError("integrator", name, "one of " + ", ".join(INTEGRATORS))
     return INTEGRATORS[name]
 
 
-def make_runner(backend: Backend, problem: Problem, dt_out: float, n: int, options: SolverOptions, P: np.ndarray):
-    """A runner for chunks of ``n`` output steps (see the module docstring)."""
+def make_runner(
+    backend: Backend, problem: Problem, dt_out: float, n: int, options: SolverOptions, P: np.ndarray
+) -> tuple[Runner, float]:
+    """A runner for chunks of ``n`` output steps, and the seconds it took to build (see :class:`Runner`)."""
     t0 = time.perf_counter()
-    run = backend.make_runner(problem, dt_out, n, options, backend, P)
-    return run, time.perf_counter() - t0
+    runner = backend.runner(problem, dt_out, n, options, backend, P)
+    return runner, time.perf_counter() - t0

@@ -83,8 +83,10 @@ def _stage_map(shape, jit: bool = False) -> ca.Function:
     prob = build_problem(shape)
     if not jit:
         return prob.ode.map(3)
-    opts = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"]}}
-    return ca.Function("ode_jit", [prob.z, prob.t, prob.P], [prob.ode_expr], opts).map(3)
+    from ..jit import compiled_function
+
+    # compiled once per graph into the shared cache (jit.compiled_function), loaded by later runs and processes
+    return compiled_function(ca.Function("ode_jit", [prob.z, prob.t, prob.P], [prob.ode_expr]), "-O1").map(3)
 
 
 class FrozenRadau:

@@ -30,7 +30,7 @@ typedef double _Complex cplx;
 
 /* integer state (ist) */
 enum {
-  I_N, I_NNZJ, I_NNZF, I_NELIM, I_NOUT, I_K, I_HAVE_J, I_JAC_FRESH, I_HAVE_LU, I_HAVE_Z, I_FIRST, I_REJECTED,
+  I_N, I_NNZJ, I_NNZF, I_NOUT, I_K, I_HAVE_J, I_JAC_FRESH, I_HAVE_LU, I_HAVE_Z, I_FIRST, I_REJECTED,
   I_STEPS, I_MAX_STEPS, I_MAX_NEWTON,
   /* counters, as AdaptiveRadau.stats */
   C_STEPS, C_ACCEPTED, C_REJECTED, C_RHS, C_LU, C_NEWTON, C_NEWTON_FAIL, I_SIZE
@@ -161,8 +161,9 @@ static double rms_scaled(const double* v, const double* scale, long long n, long
   return sqrt(s / (double)(rows * n));
 }
 
-/* Work (double) needed by radau5_run beyond its inputs, in doubles */
-long long radau5_work_size(long long n, long long nnzf) { return 30 * n + 3 * nnzf; }
+/* Length of radau5_run's work array, in doubles: Z, dZ, F (3 n each), scale, xs, rw0, f1, errv, xnew, y, tmp (n
+   each), rw1, dw1, yc (n complex each) and dw0 (n); the layout at the top of radau5_run */
+long long radau5_work_size(long long n) { return 24 * n; }
 
 /*
  * Integrate from (rst[R_T], x) to the output times t_out[ist[I_K] ...], writing out[:, k] (column k is

@@ -26,11 +26,6 @@ import functools
 import hashlib
 import heapq
 import math
-import os
-import shutil
-import subprocess
-import tempfile
-import time
 from pathlib import Path
 
 import casadi as ca
@@ -38,8 +33,7 @@ import numpy as np
 import scipy.sparse
 import scipy.sparse.linalg
 
-from ..errors import ConfigError
-from ..jit import compiled_root
+from ..jit import compile_shared, compiled_root, compiler
 from . import radau
 
 #: the compiler flags: the generated right-hand side at -O1 (at 40 elements -O2 took 26 s to compile against
@@ -54,7 +48,7 @@ _KERNEL_C = Path(__file__).with_name("radau5_kernel.c")
 
 # indices into the kernel's integer and real state arrays (the enums of radau5_kernel.c, same order)
 _I_FIELDS = (
-    "n nnzj nnzf nelim nout k have_j jac_fresh have_lu have_z first rejected steps max_steps max_newton "
+    "n nnzj nnzf nout k have_j jac_fresh have_lu have_z first rejected steps max_steps max_newton "
     "c_steps c_accepted c_rejected c_rhs c_lu c_newton c_newton_fail"
 ).split()
 _R_FIELDS = "t h lu_h t_end rtol atol hmax jac_rate newton_tol h_old err gamma alpha beta quot1 quot2".split()
@@ -66,11 +60,6 @@ _RUN_CODES = {
     4: "step size underflow (error test)",
     5: "the right-hand side failed",
 }
-
-
-def compiler() -> str | None:
-    """The C compiler: ``$CC``, else gcc (CasADi's jit compiler) on the PATH; None if there is none."""
-    return shutil.which(os.environ.get("CC") or "gcc")
 
 
 # --------------------------------------------------------------------------- symbolic factorisation
@@ -206,27 +195,16 @@ int {RHS_NAME}(const casadi_real** arg, casadi_real** res, casadi_int* iw, casad
 
 def _compile(rhs_c: str, kernel_c: str, target: Path) -> float:
     """Compile the two translation units into ``target`` (atomically); returns the seconds it took."""
-    cc = compiler()
-    if cc is None:
-        raise ConfigError("jit", True, "a C compiler (gcc on the PATH, or $CC) for the compiled radau5-adaptive")
-    target.parent.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
-    with tempfile.TemporaryDirectory(dir=target.parent, prefix="build-") as tmp:
-        tmp = Path(tmp)
-        (tmp / "rhs.c").write_text(rhs_c)
-        (tmp / "kernel.c").write_text(kernel_c)
-        steps = [
-            [cc, *RHS_FLAGS, "-fPIC", "-c", "rhs.c", "-o", "rhs.o"],
-            [cc, *KERNEL_FLAGS, "-std=c99", "-fPIC", "-c", "kernel.c", "-o", "kernel.o"],
-            [cc, "-shared", "kernel.o", "rhs.o", "-o", "lib.so", "-lm"],
-        ]
-        for cmd in steps:
-            proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True)
-            if proc.returncode != 0:
-                last = (proc.stderr.strip().splitlines() or ["no message"])[-1]
-                raise ConfigError("jit", True, f"a C compiler that builds the radau5 kernel ({cc} said: {last})")
-        os.replace(tmp / "lib.so", target)
-    return time.perf_counter() - t0
+    return compile_shared(
+        {"rhs.c": rhs_c, "kernel.c": kernel_c},
+        [
+            ["{cc}", *RHS_FLAGS, "-fPIC", "-c", "rhs.c", "-o", "rhs.o"],
+            ["{cc}", *KERNEL_FLAGS, "-std=c99", "-fPIC", "-c", "kernel.c", "-o", "kernel.o"],
+            ["{cc}", "-shared", "kernel.o", "rhs.o", "-o", "lib.so", "-lm"],
+        ],
+        target,
+        "the radau5 kernel",
+    )
 
 
 class Kernel:
@@ -248,6 +226,8 @@ class Kernel:
         self.lib.radau5_run.restype = ctypes.c_int
         self.lib.radau5_run.argtypes = [ctypes.c_void_p] * 17
         self.lib.radau5_set_constants.argtypes = [ctypes.c_void_p] * 5
+        self.lib.radau5_work_size.restype = ctypes.c_longlong
+        self.lib.radau5_work_size.argtypes = [ctypes.c_longlong]
         self.sizes = (f.sz_arg(), f.sz_res(), f.sz_iw(), f.sz_w())
         self.n_in = f.nnz_in(0)
         self._constants = {
@@ -311,7 +291,6 @@ class CompiledRadau:
         self.ist = np.zeros(len(_I_FIELDS), dtype=np.int64)
         self.rst = np.zeros(len(_R_FIELDS), dtype=float)
         self.ist[I["n"]], self.ist[I["nnzj"]], self.ist[I["nnzf"]] = n, len(rows), nnzf
-        self.ist[I["nelim"]] = len(self.pattern["elim_ik"])
         self.ist[I["max_steps"]], self.ist[I["max_newton"]] = max_steps, self.MAX_NEWTON
         self.rtol, self.atol = float(rtol), float(atol)
         self.rst[R["rtol"]], self.rst[R["atol"]] = self.rtol, self.atol
@@ -329,7 +308,7 @@ class CompiledRadau:
         self.lu_c = np.zeros(2 * nnzf)
         self.Z_last = np.zeros(3 * n)
         self.f0 = np.zeros(n)
-        self.work = np.zeros(30 * n)
+        self.work = np.zeros(self.kernel.lib.radau5_work_size(n))
         sz_arg, sz_res, sz_iw, sz_w = self.kernel.sizes
         self._iw = np.zeros(max(sz_iw, 1), dtype=np.int64)
         self._w = np.zeros(max(sz_w, 1))

@@ -82,8 +82,9 @@ def ladders(n: int, quick: bool) -> list[tuple[str, dict, list[dict]]]:
     if n <= 10:
         out.append(("radau5-adaptive", {}, adaptive))  # the Python reference of the compiled loop: same steps
     if importlib.util.find_spec("assimulo") is not None:
-        # Hairer's RADAU5 itself (the assimulo extra): the reference implementation of the scheme
-        out.append(("assimulo-radau5", {}, adaptive if n <= 20 else adaptive[:2]))
+        # Hairer's RADAU5 itself (the assimulo extra): the reference implementation of the scheme; driven from
+        # Python its rtol 1e-8 took 550 s on the 20-element release, so that rung runs at 5 elements only
+        out.append(("assimulo-radau5", {}, adaptive if n <= 5 else adaptive[:2]))
     if n <= 20:
         out.append(
             ("scipy-radau", {}, [{"rtol": r, "atol": r * 1e-3} for r in (1e-3, 1e-4, 1e-6)][: 2 if quick else 3])
