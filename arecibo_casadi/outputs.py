@@ -64,6 +64,27 @@ def peak_rss_mb() -> float | None:
     return None
 
 
+def write_report(folder, name: str, script: str, argv, run) -> int:
+    """Run ``run()``, which writes the report ``name`` into ``folder``, inside a :class:`ReportFolder`.
+
+    For the scripts under ``studies/`` and ``benchmarks/``: they take the folder's lock as the studies do (two
+    writers at once would claim each other's files), and their manifest lets ``arecibo study status`` say whether
+    the committed code still produces them. ``script`` and ``argv`` (``sys.argv[1:]`` when None) make the command
+    recorded. A ConfigError (another writer holds the folder) is one line on stderr and exit 2.
+    """
+    from .errors import ConfigError
+
+    command = " ".join(["python", script, *(sys.argv[1:] if argv is None else argv)])
+    folder = Path(folder)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with ReportFolder(folder, name, command):
+            return run()
+    except ConfigError as exc:
+        print(f"{script}: {exc}", file=sys.stderr)
+        return 2
+
+
 def fallback_dir(prefix: str) -> Path:
     """A fresh folder in the system's temporary directory for results whose own folder failed."""
     return Path(tempfile.mkdtemp(prefix=f"arecibo-{prefix}-"))
@@ -212,12 +233,17 @@ def _stamp_report(path: Path, stamp: str) -> None:
 
 def study_status(folder: Path, names) -> list[dict]:
     """Per study: ``fresh`` (its manifest's code fingerprint is the current code's and its files exist),
-    ``stale`` (older code, or files missing) or ``stale (no manifest)`` (never regenerated with provenance)."""
+    ``stale`` (older code, or files missing) or ``stale (no manifest)`` (never regenerated with provenance).
+
+    ``names`` first, then every other writer with a manifest in ``folder`` (the scripts under ``studies/`` and
+    ``benchmarks/`` write their reports through :class:`ReportFolder` too)."""
     from .provenance import code_fingerprint
 
     current = code_fingerprint()
     rows = []
-    for name in names:
+    names = list(names)
+    others = sorted(p.name[1 : -len(".manifest.json")] for p in Path(folder).glob(".*.manifest.json"))
+    for name in names + [n for n in others if n not in names]:
         manifest = Path(folder) / f".{name}.manifest.json"
         try:
             data = json.loads(manifest.read_text())
@@ -238,4 +264,12 @@ def study_status(folder: Path, names) -> list[dict]:
     return rows
 
 
-__all__ = ["ReportFolder", "ensure_writable_dir", "fallback_dir", "peak_rss_mb", "pid_alive", "study_status"]
+__all__ = [
+    "ReportFolder",
+    "ensure_writable_dir",
+    "fallback_dir",
+    "peak_rss_mb",
+    "pid_alive",
+    "study_status",
+    "write_report",
+]

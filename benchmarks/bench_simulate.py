@@ -37,6 +37,7 @@ import pandas as pd
 
 from arecibo_casadi import SteadyWind, original, solve_equilibrium
 from arecibo_casadi.errors import IntegrationError
+from arecibo_casadi.outputs import write_report
 from arecibo_casadi.report import markdown_table
 from arecibo_casadi.simulate import simulate
 
@@ -172,13 +173,29 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=3, help="timings of the setting that meets the target (median)")
     ap.add_argument("--no-memory", action="store_true", help="skip the peak-memory runs")
     args = ap.parse_args(argv)
-    only = None if args.only is None else set(args.only.split(","))
+    return write_report(args.out, _stem(args), "benchmarks/bench_simulate.py", argv, lambda: _run(args))
+
+
+def _only(args) -> set[str] | None:
+    return None if args.only is None else set(args.only.split(","))
+
+
+def _stem(args) -> str:
+    """The report's file stem (and its name for `arecibo study status`): its own with --only."""
+    only = _only(args)
+    return "benchmark_simulate" + ("" if only is None else "_" + "_".join(sorted(only)))
+
+
+def _run(args) -> int:
+    """The run and its report (inside main's ReportFolder)."""
+    only = _only(args)
     candidates = [c for c in CANDIDATES if only is None or c[0] in only]
     if importlib.util.find_spec("assimulo") is None:
         candidates = [c for c in candidates if c[0] != "assimulo-radau5"]
-    stem = "benchmark_simulate" + ("" if only is None else "_" + "_".join(sorted(only)))
+    stem = _stem(args)
     rows = []
     too_slow: dict[str, float] = {}  # integrator -> seconds of its best run at a coarser discretisation
+    rhs_us: dict[int, float] = {}  # elements -> microseconds of one compiled right-hand side
     for n in args.elements:
         config = original().replace(n_elements=n)
         eq = solve_equilibrium(config)
@@ -204,6 +221,7 @@ def main(argv=None) -> int:
                 # the floor: one right-hand side's instructions (CasADi's count), the time per evaluation seen
                 row["rhs_instructions"] = build_rhs_instructions(config)
                 row["us_per_rhs_eval"] = 1e6 * row.get("wall_time_s", np.nan) / max(row.get("n_rhs_evals", 1), 1)
+                rhs_us[n] = compiled_rhs_us(config, eq)
             if row.get("wall_time_s", 0) > args.budget:
                 too_slow[label(name, extra)] = row["wall_time_s"]
             row["reference_error_m"] = ref_error
@@ -275,15 +293,21 @@ def main(argv=None) -> int:
             markdown_table(goals, ".3g"),
             "",
         ]
-    floor = df[df.integrator == GOAL_CANDIDATE]
-    if "rhs_instructions" in df.columns and not floor.empty:
+    floor = floor_rows(df, args.target, rhs_us) if "rhs_instructions" in df.columns else pd.DataFrame()
+    if not floor.empty:
         text += [
             "## The floor",
             "",
-            "One right-hand side's CasADi instruction count, and the run's wall time per right-hand-side evaluation "
-            "(an upper bound on one evaluation: the solves, the factorisations and the Jacobians are in it too).",
+            "What the right-hand sides alone would cost. `rhs_instructions`: one right-hand side's CasADi "
+            "instruction count (about its floating-point operations). `us_per_compiled_rhs`: one evaluation "
+            f"compiled at the kernel's -O1, the fastest of 7 calls of {FLOOR_BATCH} evaluations each. "
+            "`fewest_steps`: the fewest steps any integrator of the table took within the target (`taken_by`). "
+            "`floor_s` = fewest_steps x the candidate's right-hand sides per step x us_per_compiled_rhs: the time "
+            f"of those evaluations alone, without Newton's solves, factorisations and Jacobians. "
+            f"`candidate_over_floor`: `{GOAL_CANDIDATE}`'s wall time over that floor; "
+            "`candidate_us_per_rhs_eval`: its wall time per right-hand side, everything included.",
             "",
-            markdown_table(floor[["n_elements", "rhs_instructions", "n_rhs_evals", "us_per_rhs_eval"]], ".3g"),
+            markdown_table(floor, ".3g"),
             "",
         ]
     if memory:
@@ -306,6 +330,72 @@ def build_rhs_instructions(config) -> int:
     from arecibo_casadi.simulate.problem import ProblemShape, build_problem
 
     return int(build_problem(ProblemShape(structure_of(config), 0)).ode.n_instructions())
+
+
+#: one compiled right-hand side is timed over this many evaluations in one call (no Python between them)
+FLOOR_BATCH = 2000
+
+
+def compiled_rhs_us(config, eq) -> float:
+    """Microseconds of one right-hand side compiled at the kernel's -O1, at the equilibrium under the benchmark's
+    wind: the fastest of 7 calls of a serial map over FLOOR_BATCH copies. The kernel hides the generated helpers
+    (-fvisibility=hidden) so that they are called directly; that would hide this library's entry points from
+    casadi.external too, so here -fno-semantic-interposition lets the compiler call them directly instead."""
+    import casadi as ca
+
+    from arecibo_casadi.jit import compiled_function
+    from arecibo_casadi.model.assemble import structure_of
+    from arecibo_casadi.model.parameters import parameter_vector
+    from arecibo_casadi.model.wind import Ramp, WindField
+    from arecibo_casadi.simulate.problem import ProblemShape, build_problem
+
+    prob = build_problem(ProblemShape(structure_of(config), 0))
+    field = WindField(mean=WIND, ramp=Ramp())
+    P = prob.parameters(eq.state, 0.0, field.parameters(), parameter_vector(config))
+    rhs = ca.Function("rhs_floor", [prob.z, prob.t, prob.P], [prob.ode_expr])
+    f = compiled_function(rhs, "-O1", "-fno-semantic-interposition")
+    batch = f.map(FLOOR_BATCH, "serial")
+    # inputs converted to DM once, so the timed calls hold the evaluations only
+    z = ca.DM(np.zeros((prob.nx, FLOOR_BATCH)))
+    t = ca.DM(np.linspace(0.0, 5.0, FLOOR_BATCH)[None, :])  # through the ramp and after it
+    Pm = ca.DM(np.repeat(np.asarray(P, float).reshape(-1, 1), FLOOR_BATCH, axis=1))
+    times = []
+    for _ in range(7):
+        t0 = time.perf_counter()
+        batch(z, t, Pm)
+        times.append(time.perf_counter() - t0)
+    return 1e6 * min(times) / FLOOR_BATCH  # a floor: the fastest of the calls
+
+
+def floor_rows(df: pd.DataFrame, target: float, rhs_us: dict) -> pd.DataFrame:
+    """Per discretisation: the fewest steps any integrator took within ``target``, the candidate's right-hand sides
+    per step, and the time those evaluations alone would take with one compiled evaluation's cost."""
+    rows = []
+    ok = df[(df.error_m <= target) & df.n_steps.notna()]
+    for n, us in rhs_us.items():
+        at_n = ok[ok.n_elements == n]
+        cand = at_n[at_n.integrator == GOAL_CANDIDATE]
+        if at_n.empty or cand.empty:
+            continue
+        fewest = at_n.loc[at_n.n_steps.idxmin()]
+        c = cand.iloc[0]
+        per_step = c.n_rhs_evals / c.n_steps
+        floor_s = fewest.n_steps * per_step * us * 1e-6
+        rows.append(
+            {
+                "n_elements": n,
+                "rhs_instructions": c.rhs_instructions,
+                "us_per_compiled_rhs": us,
+                "fewest_steps": int(fewest.n_steps),
+                "taken_by": f"{fewest.integrator} {fewest.setting}",
+                "candidate_rhs_per_step": per_step,
+                "floor_s": floor_s,
+                "candidate_wall_s": c.wall_time_s,
+                "candidate_over_floor": c.wall_time_s / floor_s,
+                "candidate_us_per_rhs_eval": c.us_per_rhs_eval,
+            }
+        )
+    return pd.DataFrame(rows)
 
 
 def goal_rows(df: pd.DataFrame, target: float) -> pd.DataFrame:

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from arecibo_casadi.outputs import write_report
 from arecibo_casadi.studies.chapter6 import (
     TURBULENCE_HARMONICS,
     cases_turbulence,
@@ -59,6 +60,11 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "results")
     args = ap.parse_args(argv)
+    return write_report(args.out, "benchmark_sweep", "benchmarks/bench_sweep.py", argv, lambda: _run(args))
+
+
+def _run(args) -> int:
+    """The run and its report (inside main's ReportFolder)."""
     cases = matrix(args.quick)
     cores = os.cpu_count() or 1
     print(f"{len(cases)} distinct cases (70 s runs plus steady equilibria); {cores} cores")

@@ -19,6 +19,7 @@ import numpy as np
 
 from arecibo_casadi import original, solve_equilibrium
 from arecibo_casadi.modal import modal_analysis
+from arecibo_casadi.outputs import write_report
 from arecibo_casadi.provenance import code_fingerprint
 from arecibo_casadi.report import markdown_table
 from arecibo_casadi.settle import settle
@@ -31,6 +32,11 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=Path("docs") / "results")
     ap.add_argument("--duration", type=float, default=1500.0)
     args = ap.parse_args(argv)
+    return write_report(args.out, "settle_decay", "studies/settle_decay.py", argv, lambda: _run(args))
+
+
+def _run(args) -> int:
+    """The run and its report (inside main's ReportFolder)."""
     cfg = original()
     eq = solve_equilibrium(cfg)
     modes = modal_analysis(cfg)
