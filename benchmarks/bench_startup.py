@@ -28,6 +28,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from arecibo_casadi.outputs import write_report
+
 
 def _time(cmd: list[str], env: dict) -> float:
     t = time.perf_counter()
@@ -35,12 +37,21 @@ def _time(cmd: list[str], env: dict) -> float:
     return time.perf_counter() - t
 
 
-def main() -> None:
+def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--rounds", type=int, default=10)
     ap.add_argument("--command", default="equilibrium", help="the arecibo command line to time (one string)")
     ap.add_argument("--out", default=None, help="also write the table as markdown to this file")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
+    if args.out is None:
+        return _run(args)
+    out = Path(args.out)
+    # through a ReportFolder: the folder's lock and a manifest for `arecibo study status`
+    return write_report(out.parent, out.stem, "benchmarks/bench_startup.py", argv, lambda: _run(args))
+
+
+def _run(args) -> int:
+    """The timings, printed, and with --out the report."""
     command = [sys.executable, "-m", "arecibo_casadi", *shlex.split(args.command)]
     root = Path(tempfile.mkdtemp(prefix="arecibo-startup-"))
     try:
@@ -95,7 +106,8 @@ def main() -> None:
             "",
         ]
         Path(args.out).write_text("\n".join(md))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())
