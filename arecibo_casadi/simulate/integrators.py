@@ -418,7 +418,7 @@ class FixedRadauRunner(Runner):
 #: radau5-adaptive keeps h, and so its LU factors, while the controller's h_new / h is in [0.8, 1.5] (radau5.f's
 #: QUOT1, QUOT2). Hairer's (1.0, 1.2) refactorised at nearly every step here: 1066 LU for 1141 steps on the 40-element
 #: base case at rtol 1e-4, against 94 for 1186 steps at (0.8, 1.5), at the same 4e-7 m error, and 0.41 s against
-#: 0.23 s compiled; at 5 elements 674 against 104 LU (measured on this 2-core machine, docs/integrators.md)
+#: 0.23 s compiled; at 5 elements 674 against 104 LU (measured on this 2-core machine, docs/architecture.md)
 KEEP_STEP = (0.8, 1.5)
 
 #: radau5-adaptive refreshes the Jacobian when simplified Newton's contraction rate exceeds 0.1 (radau5.f's THET,
