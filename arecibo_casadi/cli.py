@@ -32,8 +32,8 @@ EXIT_CODES = {
     1: "internal error: a bug (the traceback is printed; please report it)",
     2: "bad input, refused before anything ran: a flag, a configuration value, a case table, an output folder, "
     "a scheduler, a run above the size limits without --force",
-    3: "no static equilibrium found (residual and iterations are printed)",
-    4: "another solver failure (IPOPT did not find an optimum)",
+    3: "no convergence: no static equilibrium found, or IPOPT found no optimum (the diagnostics are printed)",
+    4: "another package error",
     5: "a time integration failed (the time reached and the solver's message are printed)",
     6: "results computed but their folder could not be written: they were saved elsewhere (the folder is printed)",
     7: "a study finished but some of its cases failed (they are in its report; --keep-going exits 0)",
@@ -262,8 +262,14 @@ def _refuse_ramp_start(args):
 
 
 def _refuse_max_order(args):
-    if args.integrator not in ("cvodes-bdf", "cvodes-adams", "idas"):
-        return f"only CVODES and IDAS have a maximum order, not {args.integrator}"
+    from .simulate.integrators import INTEGRATORS, get_backend
+
+    highest = get_backend(args.integrator).max_order
+    if highest is None:
+        with_order = ", ".join(b.name for b in INTEGRATORS.values() if b.max_order)
+        return f"only {with_order} have a maximum order, not {args.integrator}"
+    if not 1 <= args.max_order <= highest:
+        return f"{args.integrator} takes orders 1 to {highest}"
     return None
 
 
@@ -329,9 +335,11 @@ REFUSALS = {
         "step": _refuse_step,
         "jit": _refuse_jit,
         "format": lambda a: (
-            None
-            if a.out is not None and not _failure_run(a)
-            else "it is the format of the files that --out writes: give --out (a failure run writes csv)"
+            "a failure run writes csv only (timeseries.csv, cables.csv)"
+            if _failure_run(a)
+            else None
+            if a.out is not None
+            else "it is the format of the files that --out writes: give --out"
         ),
         "failure_threshold": lambda a: None if a.cascade else "it is the cascade's: give --cascade",
         "rupture_time": lambda a: (
@@ -536,6 +544,7 @@ def cmd_modal(args) -> int:
     modal = modal_analysis(config, _wind(args), damped=not args.undamped, progress=estimate.time_s > 10)
     table = modal.table.head(args.modes)
     if out is not None:
+        from .outputs import file_done
         from .plotting import plot_mode_shapes
 
         out, fallback = _save_or_fallback(
@@ -543,6 +552,7 @@ def cmd_modal(args) -> int:
             "modal",
             lambda d: (
                 modal.table.to_csv(d / "modes.csv", index=False),
+                file_done(d / "modes.csv"),
                 plot_mode_shapes(modal, list(range(min(args.modes, 6))), d / "mode_shapes.png"),
             ),
         )
@@ -559,19 +569,28 @@ def cmd_modal(args) -> int:
 
 
 def _save_or_fallback(folder, what: str, save) -> tuple[Path, bool]:
-    """Run ``save(folder)``; if the folder fails after all, save into a fresh temporary folder and say so.
+    """Run ``save(folder)`` inside a :class:`~arecibo_casadi.outputs.RunFolder` (stale files of an earlier run
+    removed, what was written printed on stderr, a Ctrl-C naming the complete files); if the folder fails after
+    all, save into a fresh temporary folder and say so.
 
     Returns (the folder the results are in, whether it is the fallback): a finished run is never lost.
     """
-    from .outputs import fallback_dir
+    from .interrupt import set_phase
+    from .outputs import RunFolder, fallback_dir
 
+    set_phase(f"writing {folder}")
     try:
-        save(Path(folder))
+        with RunFolder(folder, what):
+            save(Path(folder))
         return Path(folder), False
     except OSError as exc:
         other = fallback_dir(what)
-        save(other)
-        print(f"arecibo: could not write {folder} ({exc}); the results are in {other}", file=sys.stderr)
+        with RunFolder(other, what, quiet=True) as written:
+            save(other)
+        print(
+            f"arecibo: could not write {folder} ({exc}); the results are in {other} ({len(written.written)} files)",
+            file=sys.stderr,
+        )
         return other, True
 
 
@@ -666,12 +685,15 @@ def cmd_failure(args) -> int:
     if out is not None:
 
         def write(d):
+            from .outputs import file_done
             from .provenance import dumps
 
             run.frame.to_csv(d / "timeseries.csv", index=False)
+            file_done(d / "timeseries.csv")
             run.groups.to_csv(d / "cables.csv", index=False)
+            file_done(d / "cables.csv")
             (d / "summary.json").write_text(dumps(summary))
-            return [d / "timeseries.csv", d / "cables.csv", d / "summary.json"]
+            file_done(d / "summary.json")
 
         out, fallback = _save_or_fallback(out, "simulate", write)
     if args.json:
@@ -680,7 +702,8 @@ def cmd_failure(args) -> int:
         print(f"{config.name}: {run.message} (config {summary['provenance']['config_hash']})")
         for e in run.events:
             why = "" if e["utilisation"] is None else f" at utilisation {e['utilisation']:.3f}"
-            print(f"  t = {e['time_s']:8.3f} s  {e['cable']} breaks ({e['cause']}{why})")
+            verb = "slips out of its socket" if e["cause"] == "socket slip" else f"breaks ({e['cause']}{why})"
+            print(f"  t = {e['time_s']:8.3f} s  {e['cable']} {verb}")
         print(
             f"platform drop peak {summary['platform_drop_peak_m']:.4g} m, tilt peak {summary['tilt_peak_rad']:.4g} rad"
         )
@@ -695,6 +718,18 @@ def cmd_failure(args) -> int:
                 f"{g.tension_per_real_cable_peak_n:>12.5e} {g.static_after_n:>12.5e} {g.utilisation_peak:>9.4f} "
                 f"{g.utilisation_peak_time_s:>8.2f} {g.dynamic_amplification:>8.3f}"
             )
+        shown = set(run.groups.cable) if len(run.groups) else set()
+        from .loads import group_index
+
+        for g in group_index(config):
+            if g["kind"] != "tiedown" and g["cable"] not in shown:
+                print(f"  {g['cable']:<10} {0:>4}  (no cable left: every one of its {g['count']} broke)")
+        print(
+            "forces per real cable at the tower top; before/after: the static equilibria before the first break and "
+            "after the last; amplif.: (extreme after the first break - before) / (after - before), the dynamic "
+            "amplification of the static change (nan where the static force does not change)"
+        )
+        print_warnings(summary["warnings"])
     return EXIT_OUTPUT_FALLBACK if fallback else 0
 
 
@@ -1163,41 +1198,64 @@ def _quiet_stdout() -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the ``arecibo`` command; returns its exit code (:data:`EXIT_CODES`)."""
-    from .interrupt import Interrupted, SweepInterrupted  # not from .sweep: it imports pandas (0.3 s)
+    # not from .sweep: it imports pandas (0.3 s)
+    from .interrupt import Interrupted, SweepInterrupted, WriteInterrupted, pending, recording_handler, reset
 
-    if threading.current_thread() is threading.main_thread():
-        # Ctrl-C must stop a command even when it was started with SIGINT ignored (a shell's background job)
-        signal.signal(signal.SIGINT, signal.default_int_handler)
     parser = build_parser()
+    reset()
+    if threading.current_thread() is threading.main_thread():
+        # a Ctrl-C anywhere in the command is recorded, so that an exception CasADi made of it is known as one
+        signal.signal(signal.SIGINT, recording_handler)
     try:
         args = parser.parse_args(argv)
         check_flags(args, parser)
         code = args.func(args)
         sys.stdout.flush()  # inside the boundary: a closed pipe shows here, not at interpreter exit
         return code
-    except ConfigError as exc:
-        print(f"arecibo: configuration error: {exc}", file=sys.stderr)
-        return 2
-    except ConvergenceError as exc:
-        print(f"arecibo: no convergence: {exc}", file=sys.stderr)
-        return 3
-    except IntegrationError as exc:
-        print(f"arecibo: integration failed: {exc}", file=sys.stderr)
-        return 5
-    except AreciboError as exc:
-        print(f"arecibo: {exc}", file=sys.stderr)
-        return 4
-    except (Interrupted, SweepInterrupted) as exc:
+    except (Interrupted, SweepInterrupted, WriteInterrupted) as exc:
         print(f"arecibo: {exc}", file=sys.stderr)
         return EXIT_INTERRUPTED
     except KeyboardInterrupt:
-        print("arecibo: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return _interrupted()
+    except ConfigError as exc:
+        if pending():
+            return _interrupted()
+        print(f"arecibo: configuration error: {exc}", file=sys.stderr)
+        return 2
+    except ConvergenceError as exc:
+        if pending():
+            return _interrupted()
+        print(f"arecibo: no convergence: {exc}", file=sys.stderr)
+        return 3
+    except IntegrationError as exc:
+        if pending():
+            return _interrupted()
+        print(f"arecibo: integration failed: {exc}", file=sys.stderr)
+        return 5
+    except AreciboError as exc:
+        if pending():
+            return _interrupted()
+        print(f"arecibo: {exc}", file=sys.stderr)
+        return 4
     except BrokenPipeError:
         _quiet_stdout()
         return EXIT_BROKEN_PIPE
     except SystemExit as exc:  # argparse: --help, --version (0) and usage errors (2), already printed
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
+    except Exception:
+        # CasADi's wrappers turn a KeyboardInterrupt inside an evaluation into another exception
+        # (NotImplementedError 'Wrong number or type of arguments', SystemError): a recorded Ctrl-C is one
+        if pending():
+            return _interrupted()
+        raise
+
+
+def _interrupted() -> int:
+    from .interrupt import phase
+
+    where = phase()
+    print("arecibo: interrupted" + (f" during {where}" if where else ""), file=sys.stderr)
+    return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -351,19 +351,38 @@ class NetworkConfig:
         _check_range("network.aux_breaking_strength_n", self.aux_breaking_strength_n, 0.0, None)
 
 
-def parse_removal(text: str) -> tuple[int, str, int]:
-    """``'T3:aux:1'`` -> (tower index 2, 'aux', 1); ConfigError naming the valid form otherwise."""
+def parse_removal(text: str, flag: str = "remove-cables") -> tuple[int, str, int]:
+    """``'T3:aux:1'`` -> (tower index 2, 'aux', 1); ConfigError naming ``flag`` and the valid form otherwise.
+
+    An as-built auxiliary may be named by its side as the tables print it, ``'T3:aux:a'`` (one cable:
+    :func:`removal_side` tells which).
+    """
     parts = text.split(":") if isinstance(text, str) else []
-    valid = "TOWER:KIND:COUNT with TOWER T1, T2 or T3, KIND main, aux or tiedown, COUNT an integer >= 1"
+    valid = (
+        "TOWER:KIND:COUNT with TOWER T1, T2 or T3, KIND main, aux or tiedown, COUNT an integer >= 1 "
+        "(or an as-built auxiliary by its side, T3:aux:a or T3:aux:b)"
+    )
     if len(parts) != 3 or parts[0] not in ("T1", "T2", "T3") or parts[1] not in CABLE_KINDS:
-        raise ConfigError("remove-cables", text, valid)
+        raise ConfigError(flag, text, valid)
+    if parts[1] == "aux" and parts[2] in AUX_SIDES:
+        return int(parts[0][1]) - 1, parts[1], 1
     try:
         count = int(parts[2])
     except ValueError:
-        raise ConfigError("remove-cables", text, valid) from None
+        raise ConfigError(flag, text, valid) from None
     if count < 1:
-        raise ConfigError("remove-cables", text, valid)
+        raise ConfigError(flag, text, valid)
     return int(parts[0][1]) - 1, parts[1], count
+
+
+#: the sides of an as-built corner's auxiliaries, as the cable tables name them (T3:aux:a, T3:aux:b)
+AUX_SIDES = ("a", "b")
+
+
+def removal_side(text: str) -> str | None:
+    """The side an auxiliary removal names (``'T3:aux:a'`` -> ``'a'``), None for a count."""
+    parts = text.split(":")
+    return parts[2] if len(parts) == 3 and parts[1] == "aux" and parts[2] in AUX_SIDES else None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -424,8 +443,19 @@ class AreciboConfig:
             "tiedown": net.tiedowns_per_corner if net.tiedowns != "none" else 0,
         }
         taken: dict[tuple[int, str], int] = {}
+        sides: set[tuple[int, str]] = set()
         for text in net.removed:
             tower, kind, count = parse_removal(text)
+            side = removal_side(text)
+            if side is not None:
+                if net.layout != "as_built":
+                    raise ConfigError(
+                        "remove-cables", text, "a count (T3:aux:1): the lumped layout's auxiliaries have no sides"
+                    )
+                if AUX_SIDES.index(side) >= self.cables.n_auxiliary or (tower, side) in sides:
+                    names = ", ".join(f"T{tower + 1}:aux:{x}" for x in AUX_SIDES[: self.cables.n_auxiliary])
+                    raise ConfigError("remove-cables", text, f"an auxiliary that is there, once ({names or 'none'})")
+                sides.add((tower, side))
             taken[tower, kind] = taken.get((tower, kind), 0) + count
             if taken[tower, kind] > available[kind]:
                 raise ConfigError(
@@ -433,6 +463,14 @@ class AreciboConfig:
                     text,
                     f"at most {available[kind]} {kind} cable(s) at T{tower + 1} in this configuration",
                 )
+        left = sum(available[k] - taken.get((t, k), 0) for t in range(3) for k in ("main", "aux"))
+        if left == 0:
+            raise ConfigError(
+                "remove-cables",
+                ", ".join(net.removed),
+                "a network with a main or auxiliary cable left: with none, nothing holds the platform",
+                message=f"remove-cables = {', '.join(net.removed)!r} is refused: no cable left to hold the platform",
+            )
 
     def replace(self, **changes) -> AreciboConfig:
         """A copy with fields changed; dotted names reach sub-configs (``'platform.mass_kg'``).

@@ -21,14 +21,16 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 import pandas as pd
 
-from .config import AreciboConfig, parse_removal
+from .config import AreciboConfig, parse_removal, removal_side
 from .errors import ConfigError, ConvergenceError, IntegrationError
 from .geometry import derive
+from .interrupt import Interrupted, set_phase, sigint_guard, was_interrupt
+from .interrupt import pending as interrupt_pending
 from .loads import group_index
 from .metrics import chain_label, time_series
 from .model.assemble import structure_of
@@ -55,14 +57,16 @@ class CableBreak:
     kind: str
     count: int
     time_s: float
+    side: str | None = None  #: an as-built auxiliary named by its side ('T3:aux:a@1'), else None
 
     @classmethod
     def parse(cls, text: str) -> CableBreak:
-        """``'T3:aux:1@1.0'`` -> CableBreak(2, 'aux', 1, 1.0); ConfigError naming the form otherwise."""
+        """``'T3:aux:1@1.0'`` -> CableBreak(2, 'aux', 1, 1.0); ``'T3:aux:a@1'`` names the as-built side;
+        ConfigError naming the form otherwise."""
         head, sep, when = text.partition("@") if isinstance(text, str) else ("", "", "")
         if not sep:
             raise ConfigError("break-cable", text, "TOWER:KIND:COUNT@TIME, e.g. T3:aux:1@1.0 (time in s)")
-        tower, kind, count = parse_removal(head)
+        tower, kind, count = parse_removal(head, flag="break-cable")
         if kind == "tiedown":
             raise ConfigError("break-cable", text, "a main or aux cable (tiedown breaks are not modelled)")
         try:
@@ -71,11 +75,11 @@ class CableBreak:
             raise ConfigError("break-cable", text, "TOWER:KIND:COUNT@TIME with TIME in seconds") from None
         if not (math.isfinite(t) and t > 0):
             raise ConfigError("break-cable", text, "a break time > 0 s")
-        return cls(tower, kind, count, t)
+        return cls(tower, kind, count, t, removal_side(head))
 
     @property
     def label(self) -> str:
-        return f"T{self.tower + 1}:{self.kind}:{self.count}@{self.time_s:g}"
+        return f"T{self.tower + 1}:{self.kind}:{self.side or self.count}@{self.time_s:g}"
 
 
 @dataclass(frozen=True)
@@ -96,8 +100,8 @@ class SocketSlip:
         head, sep, rest = text.partition("@") if isinstance(text, str) else ("", "", "")
         if not sep:
             raise ConfigError("socket-slip", text, form)
-        tower, kind, count = parse_removal(head)
-        if kind == "tiedown" or count != 1:
+        tower, kind, count = parse_removal(head, flag="socket-slip")
+        if kind == "tiedown" or count != 1 or removal_side(head) is not None:
             raise ConfigError("socket-slip", text, "one main or aux cable: " + form)
         try:
             t, amount, duration = (float(v) for v in rest.split(":"))
@@ -136,6 +140,12 @@ def cable_slots(config: AreciboConfig) -> list[Slot]:
     order = {ch.name: (0 if ch.name.endswith(":b") else 1) for ch in chains}
     slots.sort(key=lambda s: (s.tower, s.kind, order[chains[s.chain].name]))
     return slots
+
+
+def _side_of(config: AreciboConfig, slot: Slot) -> str | None:
+    """The side ('a', 'b') of an as-built auxiliary's chain, None for any other cable."""
+    name = derive(config).chains[slot.chain].name
+    return name[-1] if name.count(":") == 2 else None
 
 
 def parse_threshold(text: str) -> float | dict:
@@ -210,6 +220,7 @@ class FailureRun:
             "preset": self.config.name,
             "status": self.status,
             "message": self.message,
+            "warnings": self.warnings,
             "events": self.events,
             "cables": rows,
             "platform_drop_peak_m": float(drop.max()),
@@ -222,24 +233,50 @@ class FailureRun:
             "provenance": provenance(self.config, solver=self.stats.get("settings")),
         }
 
+    @property
+    def warnings(self) -> list[str]:
+        """A surviving real cable above its breaking strength at its peak (a failure run without ``cascade``
+        breaks no cable by its strength, so "survived" says only that the platform did not fall)."""
+        out = []
+        cascade = self.stats.get("settings", {}).get("cascade")
+        for _, g in self.groups.iterrows():
+            if g.utilisation_peak > 1.0:
+                out.append(
+                    f"cable {g.cable}: {g.tension_per_real_cable_peak_n:.4g} N per real cable at its peak "
+                    f"(t = {g.utilisation_peak_time_s:.3f} s) is {g.utilisation_peak:.3f} of its breaking strength"
+                    + ("" if cascade else " (without --cascade it does not break)")
+                )
+        return out
 
-def _removal_config(config: AreciboConfig, broken: list[tuple[int, str]], slips=()) -> AreciboConfig:
-    """``config`` with the broken cables removed and the slips' lengths applied (the post-failure statics)."""
+
+def _removal_config(config: AreciboConfig, broken: list[tuple], slips=()) -> AreciboConfig:
+    """``config`` with the broken cables removed and the slips' lengths applied (the post-failure statics).
+
+    ``broken``: (tower, kind, side) per broken cable; an as-built auxiliary is removed by its side, so the statics
+    lose the very cable that broke."""
     counts: dict[tuple[int, str], int] = {}
-    for key in broken:
-        counts[key] = counts.get(key, 0) + 1
-    extra = tuple(f"T{t + 1}:{k}:{n}" for (t, k), n in sorted(counts.items()))
+    named = []
+    for tower, kind, *rest in broken:
+        side = rest[0] if rest else None
+        if side is not None:
+            named.append(f"T{tower + 1}:{kind}:{side}")
+        else:
+            counts[tower, kind] = counts.get((tower, kind), 0) + 1
+    extra = tuple(f"T{t + 1}:{k}:{n}" for (t, k), n in sorted(counts.items())) + tuple(sorted(named))
     out = config.replace(**{"network.removed": config.network.removed + extra}) if extra else config
     if slips:
         chains = {ch.name: ch for ch in derive(out).chains}
         lengths = dict(out.network.length_overrides)
+        seen: dict[tuple[int, str], int] = {}
         for sl in slips:
             slots = [s_ for s_ in cable_slots(out) if s_.tower == sl.tower and s_.kind == sl.kind]
-            if not slots:
+            nth = seen.get((sl.tower, sl.kind), 0)  # each slip is its own cable, taken in the order breaks take
+            seen[sl.tower, sl.kind] = nth + 1
+            if nth >= len(slots):
                 continue  # the slipped cable broke later: nothing of it is left
-            ch = derive(out).chains[slots[0].chain]
+            ch = derive(out).chains[slots[nth].chain]
             base = lengths.get(ch.name, chains[ch.name].unstretched_length_m)
-            lengths[ch.name] = base + slots[0].area_fraction * sl.amount_m
+            lengths[ch.name] = base + slots[nth].area_fraction * sl.amount_m
         out = out.replace(**{"network.length_overrides": tuple(sorted(lengths.items()))})
     return out
 
@@ -302,6 +339,10 @@ def simulate_failure(
             raise ConfigError(
                 "break-cable", b.label, f"a break time on the output grid (a multiple of {output_step_s:g} s)"
             )
+        if b.side is not None and not any(
+            s_.tower == b.tower and s_.kind == "aux" and _side_of(config, s_) == b.side for s_ in slots
+        ):
+            raise ConfigError("break-cable", b.label, f"an auxiliary that T{b.tower + 1} has (as-built layout)")
         remaining[b.tower, b.kind] = remaining.get((b.tower, b.kind), 0) - b.count
         if remaining[b.tower, b.kind] < 0:
             raise ConfigError(
@@ -315,25 +356,41 @@ def simulate_failure(
                 raise ConfigError(
                     "socket-slip", sl.label, f"start and end inside the run, on the output grid ({output_step_s:g} s)"
                 )
-        if not any(s_.tower == sl.tower and s_.kind == sl.kind for s_ in slots):
-            raise ConfigError("socket-slip", sl.label, f"a {sl.kind} cable that T{sl.tower + 1} has")
+        have = sum(1 for s_ in slots if s_.tower == sl.tower and s_.kind == sl.kind)
+        asked = sum(1 for o in slips if o.tower == sl.tower and o.kind == sl.kind)
+        if asked > have:
+            raise ConfigError(
+                "socket-slip",
+                sl.label,
+                f"at most {have} slip(s) of {sl.kind} cables at T{sl.tower + 1} (one per cable; {asked} given)",
+            )
 
     t_wall = time.perf_counter()
+    set_phase("building the graph")
     reference = solve_equilibrium(config)
     before = solve_equilibrium(config, field_.mean, reference=reference) if field_.mean.speed_m_s else reference
     structure = structure_of(config)
     chains = derive(config).chains
     slip_rows = []
+    slipped: list[int] = []
     for sl in slips:
         # the slipping cable: the first one of its tower and kind that breaks would take (as-built: side b first)
-        s_ = next(s_ for s_ in slots if s_.tower == sl.tower and s_.kind == sl.kind)
+        # and has not slipped yet (each slip is its own cable)
+        k_slip = next(
+            k for k, s_ in enumerate(slots) if s_.tower == sl.tower and s_.kind == sl.kind and k not in slipped
+        )
+        slipped.append(k_slip)
+        s_ = slots[k_slip]
         l_u = chains[s_.chain].unstretched_length_m
         slip_rows.append((s_.chain, [sl.time_s, sl.duration_s, 0.0, 0.0, s_.area_fraction * sl.amount_m / l_u]))
     shape = ProblemShape(
         structure, field_.n_harmonics, tuple(s_.chain for s_ in slots) + tuple(c for c, _ in slip_rows)
     )
     problem = build_problem(shape)
-    p = parameter_vector(config, extra_damping_per_s=extra_damping_per_s)
+    # the 'height' mode's jacks hold the tension the zero-wind equilibrium solved for, as in simulate (they act
+    # every two minutes, not within a failure run's seconds)
+    jack = reference.jack_tension_n if config.network.tiedowns == "height" else None
+    p = parameter_vector(config, extra_damping_per_s=extra_damping_per_s, jack_tension_n=jack)
     events = np.tile(IDLE_EVENT, (len(slots) + len(slip_rows), 1))
     for k, (_, row) in enumerate(slip_rows):
         events[len(slots) + k] = row
@@ -351,27 +408,55 @@ def simulate_failure(
         P_now = problem.parameters(x_ref, t0, field_.parameters(), p, events)
         try:
             Z, st = runners[key].run(z, P_now)
-        except RuntimeError as exc:
-            raise IntegrationError(
-                f"{integrator} failed in a failure run", time_reached_s=t0, detail=str(exc)[:200]
-            ) from exc
+        except BaseException as exc:
+            # Ctrl-C may reach us as KeyboardInterrupt, or as the solver failure CasADi made of it
+            if was_interrupt(exc):
+                raise Interrupted(f"{integrator} failure run", time_reached_s=t0) from None
+            if isinstance(exc, RuntimeError):
+                raise IntegrationError(
+                    f"{integrator} failed in a failure run", time_reached_s=t0, detail=str(exc)[:200]
+                ) from exc
+            raise
+        if interrupt_pending():  # a Ctrl-C that CasADi swallowed inside an evaluation
+            raise Interrupted(f"{integrator} failure run", time_reached_s=t0)
         stats.add(st)
         if not np.all(np.isfinite(Z)):
             raise IntegrationError(f"{integrator} diverged in a failure run", time_reached_s=t0)
         return Z
 
-    def break_slots(tower, kind, count, t, cause, utilisation=None):
+    def break_slots(tower, kind, count, t, cause, utilisation=None, slot=None, side=None):
         taken = []
         for k, s_ in enumerate(slots):
             if len(taken) == count:
                 break
-            if intact[k] and s_.tower == tower and s_.kind == kind:
+            if side is not None and _side_of(config, s_) != side:
+                continue
+            if intact[k] and s_.tower == tower and s_.kind == kind and slot in (None, k):
                 intact[k] = False
                 events[k] = [t, rupture_s, s_.area_fraction, s_.drag_fraction, 0.0]
                 taken.append(k)
-        record.append(
-            {"time_s": t, "cable": f"T{tower + 1}:{kind}:{count}", "cause": cause, "utilisation": utilisation}
-        )
+        if taken:
+            named = side if side is not None else _side_of(config, slots[taken[0]]) if slot is not None else None
+            record.append(
+                {
+                    "time_s": t,
+                    "cable": f"T{tower + 1}:{kind}:{named or len(taken)}",
+                    "cause": cause,
+                    "utilisation": utilisation,
+                }
+            )
+        if len(taken) < count:
+            # a scheduled break of cables the cascade already broke: nothing more breaks
+            record.append(
+                {
+                    "time_s": t,
+                    "cable": f"T{tower + 1}:{kind}:{count - len(taken)}",
+                    "cause": f"{cause}, already broken by the cascade",
+                    "utilisation": None,
+                }
+            )
+        # the removal counts what did break, once (a scheduled and a threshold break at one step are one cable)
+        broken_keys.extend((slots[k].tower, slots[k].kind, _side_of(config, slots[k])) for k in taken)
         return taken
 
     groups = group_index(config)
@@ -401,7 +486,7 @@ def simulate_failure(
     k_out = 0  # output index of the current time
     status, message = "survived", f"survived {duration_s:g} s"
     h = output_step_s
-    broken_keys: list[tuple[int, str]] = []
+    broken_keys: list[tuple[int, str, str | None]] = []
     cm_z = structure.state_layout.cm.start + 2
     after = before
     rupture_pending = False
@@ -409,76 +494,77 @@ def simulate_failure(
     def started_slips(t):
         return [sl for sl in slips if sl.time_s <= t + 1e-12]
 
-    while k_out < n_out:
-        t = round(k_out * h, 12)
-        for b in [b for b in pending if abs(b.time_s - t) <= 1e-9 * max(1.0, t)]:
-            pending.remove(b)
-            break_slots(b.tower, b.kind, b.count, t, "scheduled")
-            broken_keys += [(b.tower, b.kind)] * b.count
-            rupture_pending = True
-        if rupture_pending:
-            rupture_pending = False
-            # the static network after the break: does it still hold the platform?
-            try:
-                after = solve_equilibrium(
-                    _removal_config(config, broken_keys, started_slips(t)), field_.mean, reference=reference
-                )
-            except ConvergenceError:
-                after = None
-                if cascade:
-                    last = record[-1]
-                    why = f" (utilisation {last['utilisation']:.3f})" if last["utilisation"] is not None else ""
-                    status = "collapse"
-                    message = (
-                        f"collapse at t = {t:.3f} s after {last['cable']} broke{why}: "
-                        "no static equilibrium for the remaining network"
+    set_phase("integration")
+    with sigint_guard():
+        while k_out < n_out:
+            t = round(k_out * h, 12)
+            for b in [b for b in pending if abs(b.time_s - t) <= 1e-9 * max(1.0, t)]:
+                pending.remove(b)
+                if break_slots(b.tower, b.kind, b.count, t, "scheduled", side=b.side):
+                    rupture_pending = True
+            if rupture_pending:
+                rupture_pending = False
+                # the static network after the break: does it still hold the platform?
+                try:
+                    after = solve_equilibrium(
+                        _removal_config(config, broken_keys, started_slips(t)), field_.mean, reference=reference
                     )
-                    break
-            # the rupture, and the rest of the output step, each integrated on its own (no step straddles a kink)
-            z = advance(z, t, rupture_s, 1)[:, -1]
-            if h - rupture_s > 1e-12 * h:
-                z = advance(z, t + rupture_s, h - rupture_s, 1)[:, -1]
-            k_out += 1
-            times.append(round(k_out * h, 12))
-            cols.append(z)
-            continue
-        edges = [int(round(b.time_s / h)) for b in pending]
-        edges += [int(round(e / h)) for sl in slips for e in (sl.time_s, sl.time_s + sl.duration_s)]
-        next_break = min((e for e in edges if e > k_out), default=n_out)
-        n = max(1, min(CHUNK_OUTPUTS, next_break - k_out, n_out - k_out))
-        Z = advance(z, t, h, n)
-        ts = np.round(h * np.arange(k_out + 1, k_out + n + 1), 12)
-        keep, stop = n, None
-        drop = start_z - (Z[cm_z] + x_ref[cm_z])
-        if np.any(drop > collapse_drop_m):
-            i = int(np.argmax(drop > collapse_drop_m))
-            keep = i + 1
-            stop = ("collapse", f"collapse at t = {ts[i]:.3f} s: the platform fell more than {collapse_drop_m:g} m")
-        if cascade:
-            u = utilisation_now(Z[:, :keep], ts[:keep])
-            over = np.zeros(u.shape, dtype=bool)
-            for k, s_ in enumerate(slots):
-                if intact[k]:
-                    over[k] = u[k] >= thresholds[s_.tower, s_.kind]
-            hit = np.any(over, axis=0)
-            if np.any(hit):
-                i = int(np.argmax(hit))
-                keep, stop = i + 1, None
-                # the most utilised cable goes first; the others are checked again after its rupture
-                k_first = max((k for k in range(len(slots)) if over[k, i]), key=lambda k: u[k, i])
-                s_ = slots[k_first]
-                break_slots(s_.tower, s_.kind, 1, float(ts[i]), "threshold", float(u[k_first, i]))
-                broken_keys.append((s_.tower, s_.kind))
-                rupture_pending = True
-        times += list(ts[:keep])
-        cols += list(Z[:, :keep].T)
-        z = Z[:, keep - 1]
-        k_out += keep
-        if stop is not None:
-            status, message = stop
-            break
+                except ConvergenceError:
+                    after = None
+                    if cascade:
+                        last = record[-1]
+                        why = f" (utilisation {last['utilisation']:.3f})" if last["utilisation"] is not None else ""
+                        status = "collapse"
+                        message = (
+                            f"collapse at t = {t:.3f} s after {last['cable']} broke{why}: "
+                            "no static equilibrium for the remaining network"
+                        )
+                        break
+                # the rupture, and the rest of the output step, each integrated on its own (no step straddles a kink)
+                z = advance(z, t, rupture_s, 1)[:, -1]
+                if h - rupture_s > 1e-12 * h:
+                    z = advance(z, t + rupture_s, h - rupture_s, 1)[:, -1]
+                k_out += 1
+                times.append(round(k_out * h, 12))
+                cols.append(z)
+                continue
+            edges = [int(round(b.time_s / h)) for b in pending]
+            edges += [int(round(e / h)) for sl in slips for e in (sl.time_s, sl.time_s + sl.duration_s)]
+            next_break = min((e for e in edges if e > k_out), default=n_out)
+            n = max(1, min(CHUNK_OUTPUTS, next_break - k_out, n_out - k_out))
+            Z = advance(z, t, h, n)
+            ts = np.round(h * np.arange(k_out + 1, k_out + n + 1), 12)
+            keep, stop = n, None
+            drop = start_z - (Z[cm_z] + x_ref[cm_z])
+            if np.any(drop > collapse_drop_m):
+                i = int(np.argmax(drop > collapse_drop_m))
+                keep = i + 1
+                stop = ("collapse", f"collapse at t = {ts[i]:.3f} s: the platform fell more than {collapse_drop_m:g} m")
+            if cascade:
+                u = utilisation_now(Z[:, :keep], ts[:keep])
+                over = np.zeros(u.shape, dtype=bool)
+                for k, s_ in enumerate(slots):
+                    if intact[k]:
+                        over[k] = u[k] >= thresholds[s_.tower, s_.kind]
+                hit = np.any(over, axis=0)
+                if np.any(hit):
+                    i = int(np.argmax(hit))
+                    keep, stop = i + 1, None
+                    # the most utilised cable goes first; the others are checked again after its rupture
+                    k_first = max((k for k in range(len(slots)) if over[k, i]), key=lambda k: u[k, i])
+                    s_ = slots[k_first]
+                    break_slots(s_.tower, s_.kind, 1, float(ts[i]), "threshold", float(u[k_first, i]), slot=k_first)
+                    rupture_pending = True
+            times += list(ts[:keep])
+            cols += list(Z[:, :keep].T)
+            z = Z[:, keep - 1]
+            k_out += keep
+            if stop is not None:
+                status, message = stop
+                break
 
     wall = time.perf_counter() - t_wall
+    set_phase("post-processing (the failure run was complete)")
     times_a = np.array(times)
     states = np.column_stack(cols) + x_ref[:, None]
     pm = _parameter_columns(problem, p, events, times_a, shape)
@@ -497,6 +583,8 @@ def simulate_failure(
     record.sort(key=lambda e: e["time_s"])
     t_first = min((e["time_s"] for e in record), default=None)
     group_table = _group_table(config, frame, slots, intact, before, after, t_first)
+    if status == "survived" and not cascade and len(group_table) and (group_table.utilisation_peak > 1.0).any():
+        message += " (the platform stood, with a cable above its breaking strength: without cascade none breaks)"
     solver = {
         "integrator": integrator,
         "rupture_s": rupture_s,
@@ -509,8 +597,18 @@ def simulate_failure(
             "rtol": rtol,
             "atol": atol,
             "step_s": step_s,
+            "max_order": max_order,
+            "jit": jit,
             "output_step_s": output_step_s,
+            "duration_s": duration_s,
             "rupture_s": rupture_s,
+            "collapse_drop_m": collapse_drop_m,
+            "cascade": cascade,
+            "thresholds": {f"T{t + 1}:{k}": v for (t, k), v in thresholds.items()},
+            "breaks": [b.label for b in breaks],
+            "slips": [sl.label for sl in slips],
+            "extra_damping_per_s": extra_damping_per_s,
+            "wind": asdict(field_),
         },
     }
     return FailureRun(

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import AreciboConfig, TowerConfig, TowerGeometry, parse_removal
+from .config import AUX_SIDES, AreciboConfig, TowerConfig, TowerGeometry, parse_removal, removal_side
 from .errors import ConfigError
 
 #: the stiffness used for a rigid tower, as in the thesis (section 7.4)
@@ -161,6 +161,16 @@ def _removed(config: AreciboConfig) -> dict[tuple[int, str], int]:
     return out
 
 
+def _removed_sides(config: AreciboConfig) -> dict[int, set[str]]:
+    """The as-built auxiliaries removed by their side (``T3:aux:a``), per tower."""
+    out: dict[int, set[str]] = {}
+    for text in config.network.removed:
+        side = removal_side(text)
+        if side is not None:
+            out.setdefault(parse_removal(text)[0], set()).add(side)
+    return out
+
+
 def _drag_diameter(config: AreciboConfig, n_main: int, n_aux: int, area: float) -> float:
     c = config.cables
     mode = config.aero.cable_drag_diameter
@@ -193,6 +203,7 @@ def cable_chains(config: AreciboConfig) -> tuple[CableChain, ...]:
     a_main = math.pi * c.diameter_m**2 / 4
     a_aux = math.pi * c.auxiliary_diameter_m**2 / 4
     removed = _removed(config)
+    named = _removed_sides(config)
     corners = corner_units()
     specs: list[tuple[str, int, int, int, tuple[float, float, float]]] = []
     for t in range(3):
@@ -203,9 +214,11 @@ def cable_chains(config: AreciboConfig) -> tuple[CableChain, ...]:
             continue
         specs.append((f"T{t + 1}:main", t, n_main, 0, corners[t]))
         f = net.aux_attach_fraction
-        # the two sides meeting at corner t run to the next corners; a removal takes side b's auxiliary first
+        # the two sides meeting at corner t run to the next corners; a removal by count takes side b's auxiliary
+        # first, a removal by name (T3:aux:a) that side
         sides = [(t + 1) % 3, (t + 2) % 3][: c.n_auxiliary]
-        for label, other in list(zip("ab", sides, strict=False))[: max(n_aux, 0)]:
+        kept = [(lb, o) for lb, o in zip(AUX_SIDES, sides, strict=False) if lb not in named.get(t, set())]
+        for label, other in kept[: max(n_aux, 0)]:
             point = tuple(corners[t][k] + f * (corners[other][k] - corners[t][k]) for k in range(3))
             specs.append((f"T{t + 1}:aux:{label}", t, 0, 1, point))
     overrides = dict(net.length_overrides)

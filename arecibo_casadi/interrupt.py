@@ -58,6 +58,41 @@ def sigint_guard():
         signal.signal(signal.SIGINT, previous)
 
 
+class WriteInterrupted(KeyboardInterrupt):
+    """Ctrl-C while a command wrote its ``--out`` folder: ``complete`` files were written whole, the rest not."""
+
+    def __init__(self, folder: Path, complete: list[str]):
+        self.folder, self.complete = folder, list(complete)
+        done = ", ".join(self.complete) if self.complete else "none"
+        super().__init__(f"interrupted while writing {folder}: complete files: {done}; the others are not written")
+
+
+#: what the command is doing now (named in the line printed for a Ctrl-C)
+_phase = {"now": ""}
+
+
+def set_phase(text: str) -> None:
+    """Name the phase of the current command (``building the graph``, ``integration``, ``post-processing``...)."""
+    _phase["now"] = text
+
+
+def reset() -> None:
+    """Forget a recorded Ctrl-C and the phase (at the start of a command)."""
+    _pending.clear()
+    _phase["now"] = ""
+
+
+def phase() -> str:
+    return _phase["now"]
+
+
+def recording_handler(signum, frame):
+    """SIGINT handler for a whole command: record the Ctrl-C (so an exception CasADi made of it is recognised),
+    then raise KeyboardInterrupt as Python's default handler does."""
+    _pending.set()
+    raise KeyboardInterrupt
+
+
 def pending() -> bool:
     """Whether a Ctrl-C arrived inside the current :func:`sigint_guard`."""
     return _pending.is_set()
@@ -68,4 +103,14 @@ def was_interrupt(exc: BaseException) -> bool:
     return isinstance(exc, KeyboardInterrupt) or pending()
 
 
-__all__ = ["Interrupted", "pending", "sigint_guard", "was_interrupt"]
+__all__ = [
+    "Interrupted",
+    "WriteInterrupted",
+    "pending",
+    "phase",
+    "recording_handler",
+    "reset",
+    "set_phase",
+    "sigint_guard",
+    "was_interrupt",
+]

@@ -85,6 +85,119 @@ def write_report(folder, name: str, script: str, argv, run) -> int:
         return 2
 
 
+#: the manifest a command leaves in its ``--out`` folder: which files it wrote there
+RUN_MANIFEST = ".arecibo-out.json"
+#: the files the commands write into ``--out`` (one that this run did not write again is stale, and removed)
+RUN_FILES = frozenset(
+    {
+        "timeseries.csv",
+        "timeseries.parquet",
+        "indicators.csv",
+        "states.npz",
+        "summary.json",
+        "cables.csv",
+        "modes.csv",
+        "mode_shapes.png",
+        "metrics.png",
+        "rotation.png",
+        "translation.png",
+        "towers.png",
+        "cable_forces.png",
+    }
+)
+
+_active: dict = {"writer": None}
+
+
+def file_done(path: str | Path) -> None:
+    """Called by the writers after each file is complete: recorded, and a Ctrl-C held meanwhile is raised now
+    (:class:`~arecibo_casadi.interrupt.WriteInterrupted`, naming the complete files)."""
+    writer = _active["writer"]
+    if writer is not None:
+        writer.done(Path(path))
+
+
+class RunFolder:
+    """A command's ``--out`` folder while it is written.
+
+    A Ctrl-C is held until the file being written is complete (:func:`file_done`), then raised as
+    :class:`~arecibo_casadi.interrupt.WriteInterrupted` with the complete files named. On success the files of an
+    earlier run that this one did not write again (``timeseries.csv`` beside a new ``timeseries.parquet``) are
+    removed, the manifest is written, and one line on ``stream`` says what was written and removed.
+    """
+
+    def __init__(self, folder: str | Path, what: str, *, stream=None, quiet: bool = False):
+        self.folder = Path(folder)
+        self.what = what
+        self.quiet = quiet
+        self.stream = stream if stream is not None else sys.stderr
+        self.written: list[str] = []
+        self.removed: list[str] = []
+        self._interrupted = False
+
+    def done(self, path: Path) -> None:
+        name = Path(path).name  # the commands write flat folders
+        if name not in self.written:
+            self.written.append(name)
+        if self._interrupted:
+            from .interrupt import WriteInterrupted
+
+            raise WriteInterrupted(self.folder, self.written)
+
+    def _handler(self, signum, frame):
+        self._interrupted = True
+
+    def __enter__(self):
+        import signal
+        import threading
+
+        self._previous = None
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._handler)
+        # what was there before (name -> mtime): a file that is new or changed was written by this run; an mtime
+        # against the clock would miss files, since file times are kept at a coarser tick than time.time_ns()
+        self._before = {p.name: p.stat().st_mtime_ns for p in self.folder.iterdir() if p.is_file()}
+        _active["writer"] = self
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        import signal
+
+        _active["writer"] = None
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+        if exc_type is None and self._interrupted:
+            from .interrupt import WriteInterrupted
+
+            raise WriteInterrupted(self.folder, self.written)
+        if exc_type is None:
+            self._finish()
+        return False
+
+    def _finish(self) -> None:
+        manifest = self.folder / RUN_MANIFEST
+        try:
+            previous = set(json.loads(manifest.read_text())["files"])
+        except (OSError, ValueError, KeyError, TypeError):
+            previous = set()
+        # files the writers did not announce, but changed while they ran, are theirs too
+        for p in self.folder.iterdir():
+            if p.is_file() and p.name != RUN_MANIFEST and self._before.get(p.name) != p.stat().st_mtime_ns:
+                if p.name not in self.written:
+                    self.written.append(p.name)
+        for name in sorted((previous | RUN_FILES) - set(self.written)):
+            target = self.folder / name
+            if target.is_file():
+                target.unlink()
+                self.removed.append(name)
+        manifest.write_text(json.dumps({"command": self.what, "files": sorted(self.written)}, indent=1))
+        line = f"arecibo: wrote {len(self.written)} file(s) in {self.folder}: " + ", ".join(sorted(self.written))
+        if self.removed:
+            line += "; removed stale: " + ", ".join(self.removed)
+        if not self.quiet:
+            print(line, file=self.stream)
+
+
 def fallback_dir(prefix: str) -> Path:
     """A fresh folder in the system's temporary directory for results whose own folder failed."""
     return Path(tempfile.mkdtemp(prefix=f"arecibo-{prefix}-"))
@@ -265,7 +378,9 @@ def study_status(folder: Path, names) -> list[dict]:
 
 
 __all__ = [
+    "RunFolder",
     "ReportFolder",
+    "file_done",
     "ensure_writable_dir",
     "fallback_dir",
     "peak_rss_mb",

@@ -12,6 +12,7 @@ import numpy as np  # noqa: E402
 
 from .geometry import attachment_points_body, derive  # noqa: E402
 from .model.kinematics import rotation_matrix  # noqa: E402
+from .outputs import file_done  # noqa: E402
 
 
 def _chains(modal, dq: np.ndarray) -> list[np.ndarray]:
@@ -78,6 +79,7 @@ def plot_mode_shapes(modal, modes: list[int], path: str | Path, amplitude_m: flo
     fig = mode_shape_figure(modal, modes, amplitude_m)
     fig.savefig(path, dpi=110)
     plt.close(fig)
+    file_done(path)
     return path
 
 
@@ -149,6 +151,7 @@ def plot_simulation(sim, out_dir: str | Path) -> list[Path]:
         paths.append(out / f"{name}.png")
         fig.savefig(paths[-1], dpi=110)
         plt.close(fig)
+        file_done(paths[-1])
     return paths
 
 

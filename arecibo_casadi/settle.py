@@ -129,6 +129,10 @@ class SettleResult:
         }
 
 
+#: the fewest output samples of a settle run (its last tenth must hold at least two)
+MIN_SAMPLES = 20
+
+
 def settle(
     config: AreciboConfig,
     *,
@@ -153,8 +157,16 @@ def settle(
         raise ConfigError("duration_s", duration_s, "a finite number > 0")
     if not (extra_damping_per_s >= 0 and math.isfinite(extra_damping_per_s)):
         raise ConfigError("extra_damping_per_s", extra_damping_per_s, "a finite number >= 0")
-    if not (output_step_s > 0 and math.isfinite(output_step_s) and output_step_s <= duration_s):
-        raise ConfigError("output_step_s", output_step_s, f"a number in (0, duration_s = {duration_s:g}]")
+    if not (output_step_s > 0 and math.isfinite(output_step_s) and output_step_s <= duration_s / MIN_SAMPLES):
+        raise ConfigError(
+            "output_step_s",
+            output_step_s,
+            f"a number in (0, duration_s / {MIN_SAMPLES} = {duration_s / MIN_SAMPLES:g}] (the settled check reads "
+            "the last tenth of the run, which needs samples)",
+        )
+    n_total = int(round(duration_s / output_step_s))
+    if abs(n_total * output_step_s - duration_s) > 1e-9 * duration_s:
+        raise ConfigError("output_step_s", output_step_s, f"a divisor of duration_s = {duration_s:g}")
     if not (chunk_s > 0 and math.isfinite(chunk_s)):
         raise ConfigError("chunk_s", chunk_s, "a finite number > 0")
     if not isinstance(wind, SteadyWind):
@@ -162,8 +174,10 @@ def settle(
     structure = structure_of(config)
     system = build_system(structure)
     n_chunks = int(math.ceil(duration_s / chunk_s - 1e-9))
-    chunk = duration_s / n_chunks  # equal chunks: the run ends at duration_s exactly
-    n_out = max(1, int(round(chunk / output_step_s)))
+    while n_total % n_chunks:  # equal chunks of whole output steps: the samples are output_step_s apart exactly
+        n_chunks += 1
+    chunk = duration_s / n_chunks  # the run ends at duration_s exactly
+    n_out = n_total // n_chunks
     integ = _chunk_integrator(structure, chunk, n_out, rtol, atol)
     p = parameter_vector(config, extra_damping_per_s=extra_damping_per_s)
     wp = np.concatenate([wind.vector(), p])
@@ -185,7 +199,11 @@ def settle(
                     res = integ(x0=x, p=wp)
                 except BaseException as exc:
                     if was_interrupt(exc):
-                        raise Interrupted("settle", time_reached_s=i * chunk) from None
+                        raise Interrupted(
+                            f"settle (after {time.perf_counter() - t0:.0f} s of wall time, in the chunk "
+                            f"{i * chunk:g}-{(i + 1) * chunk:g} s, which is lost)",
+                            time_reached_s=i * chunk,
+                        ) from None
                     if isinstance(exc, RuntimeError):
                         raise IntegrationError(
                             "CVODES failed during settle", time_reached_s=i * chunk, detail=str(exc)[:400]

@@ -166,7 +166,7 @@ def test_threshold_forms():
         (["--break-cable", "T3:aux:1@30"], "break-cable"),  # after the run's end
         (["--break-cable", "T3:aux:1@0"], "break-cable"),
         (["--break-cable", "T3:aux:1@1.05"], "break-cable"),  # off the output grid
-        (["--break-cable", "T4:aux:1@1"], "remove-cables"),
+        (["--break-cable", "T4:aux:1@1"], "break-cable"),
         (["--break-cable", "T3:aux:3@1"], "break-cable"),  # more than exist
         (["--break-cable", "T3:aux:1"], "break-cable"),
         (["--break-cable", "T3:tiedown:1@1", "--tiedowns", "constant"], "break-cable"),

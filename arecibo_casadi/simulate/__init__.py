@@ -29,7 +29,7 @@ from ..config import AreciboConfig
 from ..equilibrium import Equilibrium, solve_equilibrium
 from ..errors import ConfigError, IntegrationError
 from ..geometry import derive
-from ..interrupt import Interrupted, sigint_guard, was_interrupt
+from ..interrupt import Interrupted, set_phase, sigint_guard, was_interrupt
 from ..interrupt import pending as interrupt_pending
 from ..metrics import INDICATOR_METRICS, indicators, time_series
 from ..model.assemble import structure_of
@@ -136,6 +136,8 @@ class Simulation:
             raise ConfigError("format", fmt, "csv or parquet")
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
+        from ..outputs import file_done
+
         paths = []
         if fmt == "parquet":
             try:
@@ -147,12 +149,16 @@ class Simulation:
         else:
             paths.append(out / "timeseries.csv")
             self.frame.to_csv(paths[-1], index=False)
+        file_done(paths[-1])
         paths.append(out / "indicators.csv")
         self.indicators.to_csv(paths[-1], index_label="metric")
+        file_done(paths[-1])
         paths.append(out / "states.npz")
         np.savez_compressed(paths[-1], times_s=self.times_s, states=self.states)
+        file_done(paths[-1])
         paths.append(out / "summary.json")
         paths[-1].write_text(dumps(self.summary(), indent=2))
+        file_done(paths[-1])
         return paths
 
     @classmethod
@@ -287,6 +293,7 @@ def simulate(
         if x0.shape != (lay.nx,) or not np.all(np.isfinite(x0)):
             raise ConfigError("x0", f"shape {x0.shape}", f"a finite state of length {lay.nx}")
 
+    set_phase("building the graph")
     if reference is None:
         reference = solve_equilibrium(config)
     x_start = reference.state if x0 is None else x0
@@ -314,6 +321,7 @@ def simulate(
     stats = ChunkStats()
     done = 0
     t_wall = time.perf_counter()
+    set_phase("integration")
     try:
         with sigint_guard():
             for size in sizes:
@@ -352,6 +360,7 @@ def simulate(
             bar.close()
     wall = time.perf_counter() - t_wall
 
+    set_phase(f"post-processing (the {duration_s:g} s run was complete)")
     times = output_step_s * np.arange(n_out + 1)
     states = np.hstack(blocks) + x_start[:, None]
     velocity = wind_field.velocity(times)

@@ -176,6 +176,8 @@ class Backend:
     default_atol: float | None = None
     #: whether ``jit`` compiles something of this integrator (else the option is refused)
     jit: bool = False
+    #: the highest order ``max_order`` may ask for (None: the integrator has no such option)
+    max_order: int | None = None
 
     def check_options(self, options: SolverOptions, output_step_s: float) -> None:
         """Refuse the options this integrator does not use (ConfigError naming the field)."""
@@ -189,6 +191,14 @@ class Backend:
             )
         if not self.adaptive and options.step_s is not None and options.step_s > output_step_s * (1 + 1e-12):
             raise ConfigError("step_s", options.step_s, f"at most the output step {output_step_s} s")
+        if options.max_order is not None:
+            if self.max_order is None:
+                with_order = ", ".join(b.name for b in INTEGRATORS.values() if b.max_order)
+                raise ConfigError("max_order", options.max_order, f"only for {with_order}, not {self.name}")
+            if options.max_order > self.max_order:
+                raise ConfigError(
+                    "max_order", options.max_order, f"an integer in [1, {self.max_order}] for {self.name}"
+                )
         if options.jit and not self.jit:
             with_jit = ", ".join(b.name for b in INTEGRATORS.values() if b.jit)
             raise ConfigError("jit", True, f"only for {with_jit} (casadi-notes: no gain inside CVODES)")
@@ -654,7 +664,15 @@ def register(backend: Backend) -> Backend:
 
 
 for _b in (
-    Backend("cvodes-bdf", True, "CVODES BDF (orders 1-5), Newton, exact sparse Jacobian", CvodesBdfRunner, 1e-6, 1e-9),
+    Backend(
+        "cvodes-bdf",
+        True,
+        "CVODES BDF (orders 1-5), Newton, exact sparse Jacobian",
+        CvodesBdfRunner,
+        1e-6,
+        1e-9,
+        max_order=5,
+    ),
     Backend(
         "cvodes-adams",
         True,
@@ -662,8 +680,9 @@ for _b in (
         CvodesAdamsRunner,
         1e-6,
         1e-9,
+        max_order=12,
     ),
-    Backend("idas", True, "IDAS BDF on the ODE as a DAE, exact Jacobian", IdasRunner, 1e-6, 1e-9),
+    Backend("idas", True, "IDAS BDF on the ODE as a DAE, exact Jacobian", IdasRunner, 1e-6, 1e-9, max_order=5),
     Backend(
         "collocation", False, "CasADi Radau IIA collocation (order 5), fixed step, Newton per step", CollocationRunner
     ),
