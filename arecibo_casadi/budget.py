@@ -22,8 +22,8 @@ MAX_SAMPLES = 2_000_000
 MAX_MEMORY_BYTES = 4 * 1024**3
 MAX_TIME_S = 180.0
 
-#: wall seconds per simulated second at 5 elements per cable, and the exponent of (N / 5), per integrator
-#: (fits to the 5- and 40-element base case, 10 m/s, one process)
+#: wall seconds per simulated second of the base case (original, 5 elements per cable: 84 states), and the exponent
+#: of (elements / 5), per integrator (fits to the 5- and 40-element base case, 10 m/s, one process)
 _SIM_COST = {
     "rk4": (3.3e-3, 1.8),
     "radau5": (5.7e-3, 0.6),
@@ -32,12 +32,24 @@ _SIM_COST = {
     "cvodes-adams": (7.0e-3, 1.7),
     "idas": (1.5e-2, 1.7),
     "collocation": (0.46, 1.0),
+    "assimulo-radau5": (3.4e-2, 0.8),
     "scipy-radau": (3.4e-2, 0.8),
     "scipy-bdf": (3.4e-2, 0.8),
     "scipy-lsoda": (3.4e-2, 1.7),
     "scipy-rk45": (0.1, 2.0),
     "scipy-dop853": (0.1, 2.0),
 }
+#: the states of the base case (original at 5 elements), the reference of the fits
+_BASE_STATES = 84
+#: the exponent of (states at 5 elements / 84): a network of more chains and tiedowns per element count.
+#: simulate: cvodes-bdf on the base case took 1.19 s on the original and 4.3 s as built (228 states; issue 24);
+#: settle: 100 s of the as-built release took 167 s against 0.1 s per simulated second for the original (issue 28)
+_NETWORK_EXPONENT = {"simulate": 1.3, "settle": 2.6}
+#: the gusts' share of the right-hand side: 200 harmonics make a turbulent run 2.5 times the steady one, and the
+#: cost of the sum grows with the harmonics
+_GUST_COST_PER_HARMONIC = 1.5 / 200
+#: wall seconds per output sample outside the integrator (the mapped outputs, the frame; 1e6 samples took 62 s)
+_SAMPLE_COST_S = 6.2e-5
 #: settle (CVODES BDF, order 2) with the thesis's light damping: about 2 minutes for 1500 s at 5 elements
 _SETTLE_COST = (0.1, 1.7)
 #: `arecibo modal` as a whole (graph, Jacobian, dense eigen-solve, energy table): seconds per n^3 of the states,
@@ -45,9 +57,17 @@ _SETTLE_COST = (0.1, 1.7)
 _MODAL_S_PER_N3 = 5.0e-9
 
 
-def n_states(n_elements: int) -> int:
-    """Length of x = [q; v]: 3 cables of N - 1 nodes (xyz) plus the platform's 6 coordinates, twice."""
-    return 2 * (9 * (n_elements - 1) + 6)
+def n_states(config) -> int:
+    """Length of x = [q; v] of ``config``'s real structure (chains, tiedowns, elements), from its state layout."""
+    from .model.assemble import structure_of
+
+    return structure_of(config).state_layout.nx
+
+
+def _network_factor(config, what: str) -> float:
+    """How much more a network costs than the base case at the same elements per cable."""
+    at_five = config.replace(n_elements=5) if config.n_elements != 5 else config
+    return (n_states(at_five) / _BASE_STATES) ** _NETWORK_EXPONENT[what]
 
 
 @dataclass(frozen=True)
@@ -97,26 +117,34 @@ def _check_times(duration_s: float, output_step_s: float) -> None:
         raise ConfigError("output_step_s", output_step_s, "a finite number > 0")
 
 
-def simulation(n_elements: int, duration_s: float, output_step_s: float, integrator: str, turbulent: bool) -> Estimate:
+def simulation(
+    config, duration_s: float, output_step_s: float, integrator: str, turbulent: bool, n_harmonics: int = 200
+) -> Estimate:
+    """A time run of ``config``'s real structure with ``integrator`` (and ``n_harmonics`` gust harmonics)."""
     _check_times(duration_s, output_step_s)
     samples = int(min(duration_s / output_step_s, 1e18)) + 1
-    nx = n_states(n_elements)
+    nx = n_states(config)
     # states (nx per sample), their mapped outputs and the frame (about 60 columns), a few copies at once
     memory = samples * (nx + 60) * 8.0 * 3
     a, p = _SIM_COST.get(integrator, _SIM_COST["cvodes-bdf"])
-    time_s = duration_s * a * (n_elements / 5.0) ** p * (2.5 if turbulent else 1.0) + samples * 2e-6
+    gusts = 1.0 + _GUST_COST_PER_HARMONIC * n_harmonics if turbulent else 1.0
+    per_s = a * (config.n_elements / 5.0) ** p * _network_factor(config, "simulate") * gusts
+    time_s = duration_s * per_s + samples * _SAMPLE_COST_S * nx / _BASE_STATES
     return Estimate("simulate", samples, memory, time_s)
 
 
-def settle(n_elements: int, duration_s: float, output_step_s: float) -> Estimate:
+def settle(config, duration_s: float, output_step_s: float) -> Estimate:
+    """The release-and-settle of ``config``'s real structure."""
     _check_times(duration_s, output_step_s)
     samples = int(min(duration_s / output_step_s, 1e18)) + 1
     a, p = _SETTLE_COST
-    return Estimate("settle", samples, samples * 6 * 8.0 * 3, duration_s * a * (n_elements / 5.0) ** p)
+    per_s = a * (config.n_elements / 5.0) ** p * _network_factor(config, "settle")
+    return Estimate("settle", samples, samples * 6 * 8.0 * 3, duration_s * per_s + samples * _SAMPLE_COST_S)
 
 
-def modal(n_elements: int) -> Estimate:
-    nx = n_states(n_elements)
+def modal(config) -> Estimate:
+    """``arecibo modal`` of ``config``'s real structure (a dense eigen-solve of its states)."""
+    nx = n_states(config)
     # A, its eigenvectors (complex) and the shapes: about six dense nx-by-nx arrays
     return Estimate("modal", nx, 6 * 16.0 * nx * nx, _MODAL_S_PER_N3 * nx**3 + 1.0)
 

@@ -125,7 +125,10 @@ def add_config_arguments(parser: argparse.ArgumentParser, *, wind: bool = True) 
     n.add_argument(
         "--tiedowns",
         choices=["none", "constant", "locked", "height"],
-        help="tiedown jacks: none (thesis presets), constant tension, locked length, or holding the platform height",
+        help="tiedown jacks: none (thesis presets), constant tension, locked length, or height: the jacks hold the "
+        "centre-of-mass height that this network has at the set tension and the reference temperature (so they "
+        "answer a temperature change; a removed cable or another mass moves that target too: "
+        "network.height_target_z_m fixes it)",
     )
     n.add_argument("--tiedown-tension", type=float, metavar="N", help="jack tension per tiedown (115650)")
     n.add_argument(
@@ -306,20 +309,66 @@ def _refuse_expansion(args):
     return None if args.temperature_change else "there is no temperature change: give --temperature-change"
 
 
+def _refuse_backstays(args):
+    if args.keff is not None:
+        return "--keff gives the tower stiffness itself (the backstays only set k_eff)"
+    if _base_config(args).towers.k_eff_n_per_m is not None:
+        return "the configuration gives towers.k_eff_n_per_m itself (the backstays only set k_eff)"
+    return None
+
+
+def _refuse_tower_top_model(args):
+    keff = args.keff if args.keff is not None else _base_config(args).towers.k_eff_n_per_m
+    if keff is not None and math.isinf(keff):
+        return "the towers are rigid (--keff rigid): their tops do not move, under either balance"
+    return None
+
+
+def _refuse_removed_tiedowns(args):
+    why = _refuse_tiedown_tension(args)
+    if why:
+        return why
+    removed = (_base_config(args).network.removed or ()) + tuple(args.remove_cables or ())
+    from .config import parse_removal
+
+    gone = {}
+    for text in removed:
+        try:
+            tower, kind, count = parse_removal(text)
+        except ConfigError:
+            return None  # the configuration refuses it itself, naming the removal
+        gone[tower, kind] = gone.get((tower, kind), 0) + count
+    per_corner = _base_config(args).network.tiedowns_per_corner
+    if all(gone.get((t, "tiedown"), 0) >= per_corner for t in range(3)):
+        return "every tiedown is removed"
+    return None
+
+
+def _refuse_damping_at_rest(args):
+    return "an equilibrium is at rest: the element dashpots do nothing there (modal, settle and simulate use it)"
+
+
 #: flags of the configuration group, refused where they would do nothing (every subcommand that takes them)
 CONFIG_REFUSALS = {
-    "tiedown_tension": _refuse_tiedown_tension,
+    "backstay_cables": _refuse_backstays,
+    "tower_top_model": _refuse_tower_top_model,
+    "tiedown_tension": _refuse_removed_tiedowns,
     "backstay_expansion": _refuse_expansion,
     "tower_expansion": _refuse_expansion,
 }
 
 #: subcommand -> {flag dest: function(args) -> reason the flag would do nothing here, or None}
 REFUSALS = {
-    "equilibrium": {"wind_direction": _no_wind},
-    "settle": {"wind_direction": _no_wind},
-    "modal": {"wind_direction": _no_wind},
+    "equilibrium": {
+        "wind_direction": _no_wind,
+        "cable_drag_law": _no_wind,
+        "cable_damping_law": _refuse_damping_at_rest,
+    },
+    "settle": {"wind_direction": _no_wind, "cable_drag_law": _no_wind},
+    "modal": {"wind_direction": _no_wind, "cable_drag_law": _no_wind},
     "simulate": {
         "wind_direction": _no_wind,
+        "cable_drag_law": _no_wind,
         "turbulence_intensity": _refuse_turbulence,
         "length_scale": _refuse_turbulence_only,
         "spectrum": _refuse_turbulence_only,
@@ -348,6 +397,8 @@ REFUSALS = {
         "collapse_drop": lambda a: None if _failure_run(a) else "there is no break: give --break-cable or --cascade",
     },
     "optimise": {
+        "cable_drag_law": _no_wind,
+        "cable_damping_law": _refuse_damping_at_rest,
         "wind_direction": lambda a: "the optimisation runs over --directions",
         "attach_radius": lambda a: (
             "the attachment radius is what is optimised: bound it with --min-radius/--max-radius"
@@ -419,6 +470,8 @@ def _print_equilibrium_table(s: dict) -> None:
     rows += [("max utilisation", f"{worst['utilisation']:.4f} ({worst['cable']})")]
     if s.get("jack_tension_n") is not None:
         rows += [("jack tension per tiedown [N]", f"{s['jack_tension_n']:.5e}")]
+    if s.get("height_target_z_m") is not None:
+        rows += [("height the jacks hold (CM z) [m]", f"{s['height_target_z_m']:.4f}")]
     rows += [
         ("k_eff [N/m]", "rigid" if s["k_eff_n_per_m"] >= 1e19 else f"{s['k_eff_n_per_m']:.4e}"),
         ("residual (max, scaled)", f"{s['residual_norm']:.2e}"),
@@ -473,7 +526,7 @@ def cmd_settle(args) -> int:
 
     config = config_from_args(args)
     _estimate(
-        budget.settle(config.n_elements, args.duration, args.output_step),
+        budget.settle(config, args.duration, args.output_step),
         args.force,
         "shorten --duration or raise --output-step",
     )
@@ -538,9 +591,9 @@ def cmd_modal(args) -> int:
         raise ConfigError("--modes", args.modes, "an integer >= 1")
     config = config_from_args(args)
     out = ensure_writable_dir("--out", args.out) if args.out is not None else None
-    _estimate(budget.modal(config.n_elements), args.force, "lower --elements")
+    _estimate(budget.modal(config), args.force, "lower --elements")
     fallback = False
-    estimate = budget.modal(config.n_elements)
+    estimate = budget.modal(config)
     modal = modal_analysis(config, _wind(args), damped=not args.undamped, progress=estimate.time_s > 10)
     table = modal.table.head(args.modes)
     if out is not None:
@@ -657,7 +710,12 @@ def cmd_failure(args) -> int:
     out = ensure_writable_dir("--out", args.out) if args.out is not None else None
     _estimate(
         budget.simulation(
-            config.n_elements, args.duration, args.output_step, args.integrator, wind.turbulence is not None
+            config,
+            args.duration,
+            args.output_step,
+            args.integrator,
+            wind.turbulence is not None,
+            n_harmonics=wind.n_harmonics,
         ),
         args.force,
         "shorten --duration or raise --output-step",
@@ -745,7 +803,12 @@ def cmd_simulate(args) -> int:
     out = ensure_writable_dir("--out", args.out) if args.out is not None else None
     _estimate(
         budget.simulation(
-            config.n_elements, args.duration, args.output_step, args.integrator, wind.turbulence is not None
+            config,
+            args.duration,
+            args.output_step,
+            args.integrator,
+            wind.turbulence is not None,
+            n_harmonics=wind.n_harmonics,
         ),
         args.force,
         "shorten --duration or raise --output-step",
@@ -865,6 +928,13 @@ def cmd_study(args) -> int:
     if args.name == "status":
         return _study_status(args.rest)
     if args.name == "list":
+        if args.rest:
+            raise ConfigError(
+                " ".join(args.rest),
+                " ".join(args.rest),
+                "left out: `study list` takes no options",
+                message=f"{' '.join(args.rest)} is refused: `arecibo study list` takes no options",
+            )
         width = max(len(n) for n in STUDIES)
         for name, (_, description) in STUDIES.items():
             print(f"{name:<{width}}  {description}")
@@ -908,6 +978,13 @@ def _study_status(rest: list[str]) -> int:
     ap = _Parser(prog="arecibo study status", description=_study_status.__doc__)
     ap.add_argument("--out", type=Path, default=COMMITTED_OUT, metavar="DIR", help="report folder")
     folder = ap.parse_args(rest).out
+    if not folder.is_dir() or not any(folder.glob(".*.manifest.json")) and not any(folder.glob("*.md")):
+        where = "does not exist" if not folder.is_dir() else "holds no reports (no manifest, no .md file)"
+        print(
+            f"no reports in {folder}: it {where}; run from the repository root, or give --out DIR "
+            "(a folder a study wrote into)"
+        )
+        return 0
     rows = study_status(folder, STUDIES)
     print(f"reports in {folder}, current code {code_fingerprint()}:")
     width = max(len(r["study"]) for r in rows)
@@ -973,24 +1050,44 @@ def cmd_cache(args) -> int:
     """``arecibo cache list|clear [--store cases|functions|compiled|all]``: the sweeps' cases, the built Functions
     and the compiled libraries (radau5-adaptive kernels, RK4 steps, Radau stage functions)."""
     from . import fncache
-    from .sweep import default_cache_dir
+    from .sweep import default_cache_dir, is_store, stored_cases
 
+    if args.limit < 0:
+        raise ConfigError("--limit", args.limit, "an integer >= 0 (0: every entry)")
+    if args.yes and args.action != "clear":
+        raise ConfigError("--yes", True, "it confirms `cache clear`", message="--yes is refused: it confirms `clear`")
     stores = []
     if args.store in ("cases", "all"):
         cases = Path(args.cache_dir) if args.cache_dir is not None else default_cache_dir()
-        stores.append(("case(s)", cases, sorted(cases.glob("*.json")) if cases.is_dir() else []))
+        files = stored_cases(cases)
+        if args.cache_dir is not None and cases.exists() and not is_store(cases) and args.action == "clear":
+            raise ConfigError(
+                "--cache-dir", str(cases), "a case store written by a sweep (it has no .arecibo-case-store marker)"
+            )
+        stores.append(("case(s)", cases, files, ""))
     if args.store in ("functions", "all"):
-        stores.append(("built Function set(s)", fncache.cache_dir(), fncache.entries()))
+        bound = f" (bounded to {fncache.max_bytes() / 1024**2:g} MiB: the least recently used go first)"
+        stores.append(("built Function set(s)", fncache.cache_dir(), fncache.entries(), bound))
     if args.store in ("compiled", "all"):
         from .jit import compiled_root
 
         root = compiled_root()
         libs = sorted([*root.glob("radau5-*.so"), *root.glob("fn-*.so")]) if root.is_dir() else []
-        stores.append(("compiled kernel(s) and Function(s)", root, libs))
-    for what, where, files in stores:
+        stores.append(("compiled kernel(s) and Function(s)", root, libs, ""))
+    if args.action == "clear" and not args.yes:
+        total = sum(len(files) for _, _, files, _ in stores)
+        where = ", ".join(str(w) for _, w, _, _ in stores)
+        if not sys.stdin.isatty():
+            why = f"cache clear would remove {total} stored file(s) in {where}: give --yes"
+            raise ConfigError("--yes", False, "given", message=why)
+        answer = input(f"remove {total} stored file(s) in {where}? [y/N] ")
+        if answer.strip().lower() not in ("y", "yes"):
+            print("arecibo: nothing removed", file=sys.stderr)
+            return 0
+    for what, where, files, bound in stores:
         if args.action == "list":
             size = sum(f.stat().st_size for f in files)
-            print(f"{where}: {len(files)} stored {what}, {size / 1024:.1f} KiB")
+            print(f"{where}: {len(files)} stored {what}, {size / 1024:.1f} KiB{bound}")
             for f in files[: args.limit] if args.limit else files:
                 print(f"  {f.name}  {f.stat().st_size} B")
         else:
@@ -1161,7 +1258,9 @@ def build_parser() -> argparse.ArgumentParser:
     p_sw.add_argument("--out", required=True, metavar="FILE", help="results table, .csv or .parquet")
     p_sw.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
     p_sw.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler, e.g. tcp://127.0.0.1:8786")
-    p_sw.add_argument("--scheduler-timeout", type=float, default=10.0, metavar="S", help="wait for the scheduler")
+    p_sw.add_argument(
+        "--scheduler-timeout", type=float, metavar="S", help="wait for the scheduler (default 10; with --scheduler)"
+    )
     p_sw.add_argument("--cache-dir", metavar="DIR", help="finished-case store (default ~/.cache/arecibo_casadi/cases)")
     p_sw.add_argument("--keep-going", action="store_true", help="exit 0 even when some cases failed")
     p_sw.set_defaults(func=cmd_sweep)
@@ -1183,6 +1282,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="the case store (default $ARECIBO_CACHE_DIR or ~/.cache/arecibo_casadi/cases)",
     )
     p_ca.add_argument("--limit", type=int, default=20, metavar="N", help="list at most N entries (0: all)")
+    p_ca.add_argument("--yes", action="store_true", help="clear without asking (needed when not at a terminal)")
     p_ca.set_defaults(func=cmd_cache)
     return parser
 

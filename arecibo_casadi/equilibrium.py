@@ -26,7 +26,7 @@ import casadi as ca
 import numpy as np
 
 from .config import AreciboConfig
-from .errors import ConvergenceError
+from .errors import ConfigError, ConvergenceError
 from .geometry import RIGID_K_EFF_N_PER_M, TOWER_ANGLES_RAD, derive
 from .model.assemble import Structure, System, build_system, structure_of
 from .model.kinematics import rotation_matrix
@@ -185,6 +185,8 @@ class Equilibrium:
             "max_utilisation": self.max_utilisation,
             "tiedown_tension_n": None if self.tiedown_tension_n is None else self.tiedown_tension_n.tolist(),
             "jack_tension_n": self.jack_tension_n,
+            # what the 'height' jacks hold (None in the other modes): see height_target_m
+            "height_target_z_m": height_target_m(self.config) if self.config.network.tiedowns == "height" else None,
             "k_eff_n_per_m": float(np.mean(self.k_eff_per_tower_n_per_m)),
             "k_eff_per_tower_n_per_m": self.k_eff_per_tower_n_per_m.tolist(),
             "residual_norm": self.residual_norm,
@@ -475,6 +477,16 @@ def _anchor_parameters(config: AreciboConfig) -> tuple[AreciboConfig, np.ndarray
     return base, parameter_vector(base)
 
 
+def check_inputs(config, wind=None) -> None:
+    """ConfigError naming the argument when ``config`` is not an AreciboConfig or ``wind`` not a SteadyWind."""
+    if not isinstance(config, AreciboConfig):
+        raise ConfigError(
+            "config", type(config).__name__, "an AreciboConfig (a preset such as arecibo_casadi.original())"
+        )
+    if wind is not None and not isinstance(wind, SteadyWind):
+        raise ConfigError("wind", type(wind).__name__, "a SteadyWind (arecibo_casadi.SteadyWind(speed_m_s=10))")
+
+
 def solve_equilibrium(
     config: AreciboConfig,
     wind: SteadyWind = CALM,
@@ -494,6 +506,7 @@ def solve_equilibrium(
     (computed when not given). Raises ConvergenceError with
     the residual and iteration count when no equilibrium is found.
     """
+    check_inputs(config, wind)
     t0 = time.perf_counter()
     tol = effective_tolerance(config, tol)
     structure = structure_of(config)

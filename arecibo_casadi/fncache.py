@@ -10,7 +10,9 @@ graph of other code. Entries of other code fingerprints are removed when a new e
 stored.
 
 The store is ``$ARECIBO_FUNCTION_CACHE_DIR`` or ``~/.cache/arecibo_casadi/functions``;
-``ARECIBO_FUNCTION_CACHE=off`` turns it off (every process builds its own graph).
+``ARECIBO_FUNCTION_CACHE=off`` turns it off (every process builds its own graph). It is bounded:
+above :func:`max_bytes` (``$ARECIBO_FUNCTION_CACHE_MAX_MB``, default 256 MiB) the least recently used
+entries are removed when a new one is stored (an entry read back counts as used).
 Writes are atomic (a temporary file renamed into place), so parallel sweep workers can
 share the store. An unreadable entry is removed and rebuilt.
 """
@@ -30,6 +32,20 @@ def cache_dir() -> Path:
     """``$ARECIBO_FUNCTION_CACHE_DIR`` or ``~/.cache/arecibo_casadi/functions``."""
     env = os.environ.get("ARECIBO_FUNCTION_CACHE_DIR")
     return Path(env) if env else Path.home() / ".cache" / "arecibo_casadi" / "functions"
+
+
+#: the default bound of the store, MiB (an entry is 0.1-4 MB: at 40 elements as built, 3.7 MB)
+DEFAULT_MAX_MB = 256.0
+
+
+def max_bytes() -> float:
+    """The store's bound in bytes: ``$ARECIBO_FUNCTION_CACHE_MAX_MB`` (a number > 0) or :data:`DEFAULT_MAX_MB`."""
+    text = os.environ.get("ARECIBO_FUNCTION_CACHE_MAX_MB")
+    try:
+        value = float(text) if text else DEFAULT_MAX_MB
+    except ValueError:
+        value = DEFAULT_MAX_MB
+    return (value if value > 0 else DEFAULT_MAX_MB) * 1024**2
 
 
 def enabled() -> bool:
@@ -64,10 +80,15 @@ def load(kind: str, description: str) -> list[ca.Function] | None:
     if entry.get("description") != description or entry.get("casadi") != ca.__version__:
         return None  # a hash collision or a hand-edited file: build instead
     try:
-        return [ca.Function.deserialize(text) for text in entry["functions"]]
+        functions = [ca.Function.deserialize(text) for text in entry["functions"]]
     except (RuntimeError, KeyError, TypeError):
         path.unlink(missing_ok=True)
         return None
+    try:
+        os.utime(path)  # used now: the bound removes the least recently used entries first
+    except OSError:
+        pass
+    return functions
 
 
 def store(kind: str, description: str, functions: list[ca.Function]) -> None:
@@ -94,8 +115,21 @@ def store(kind: str, description: str, functions: list[ca.Function]) -> None:
         for old in path.parent.glob("*.json"):
             if not old.name.startswith(_fingerprint() + "-"):
                 old.unlink(missing_ok=True)
+        _bound(path.parent, keep=path)
     except OSError:
         return
+
+
+def _bound(root: Path, keep: Path) -> None:
+    """Remove the least recently used entries until the store is within :func:`max_bytes` (never ``keep``)."""
+    files = sorted(root.glob("*.json"), key=lambda p: p.stat().st_mtime)
+    total = sum(p.stat().st_size for p in files)
+    for old in files:
+        if total <= max_bytes():
+            break
+        if old != keep:
+            total -= old.stat().st_size
+            old.unlink(missing_ok=True)
 
 
 def entries() -> list[Path]:

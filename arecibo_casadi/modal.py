@@ -178,7 +178,24 @@ class ModalAnalysis:
         the largest motion is scaled to ``amplitude_m`` (m), as each title states."""
         from .plotting import mode_shape_figure
 
-        return mode_shape_figure(self, [modes] if isinstance(modes, int) else list(modes), amplitude_m)
+        return mode_shape_figure(self, self._mode_indices(modes), amplitude_m)
+
+    def _mode_indices(self, modes) -> list[int]:
+        """``modes`` as a list of valid 0-based indices, or ConfigError naming the argument and the valid range."""
+        n = len(self.table)
+        chosen = [modes] if isinstance(modes, (int, np.integer)) and not isinstance(modes, bool) else modes
+        try:
+            chosen = [chosen] if isinstance(chosen, str) else list(chosen)
+        except TypeError:
+            chosen = [chosen]
+        if not chosen:
+            raise ConfigError("modes", modes, f"at least one mode index in [0, {n - 1}]")
+        for k in chosen:
+            if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= k < n:
+                raise ConfigError(
+                    "modes", k, f"a 0-based mode index in [0, {n - 1}] (an int or a list; labels are in .table)"
+                )
+        return [int(k) for k in chosen]
 
     def summary(self, n_modes: int | None = None) -> dict:
         """JSON-ready: configuration, matrix facts and the lowest ``n_modes`` modes."""
@@ -341,6 +358,9 @@ def modal_analysis(
     damping and aerodynamic damping), leaving the undamped modes of M and K.
     ``progress`` prints each stage and its elapsed time on stderr (for long runs).
     """
+    from .equilibrium import check_inputs
+
+    check_inputs(config, wind)
     t0 = time.perf_counter()
 
     def stage(name: str) -> None:

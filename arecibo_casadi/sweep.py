@@ -48,6 +48,7 @@ import hashlib
 import json
 import math
 import os
+import re
 import time
 import traceback
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -110,6 +111,28 @@ def default_cache_dir() -> Path:
     """``$ARECIBO_CACHE_DIR`` or ``~/.cache/arecibo_casadi/cases``."""
     env = os.environ.get("ARECIBO_CACHE_DIR")
     return Path(env) if env else Path.home() / ".cache" / "arecibo_casadi" / "cases"
+
+
+#: how long a sweep waits for its Dask scheduler unless told, s
+DEFAULT_SCHEDULER_TIMEOUT_S = 10.0
+#: the file that marks a folder as a case store (``arecibo cache clear`` refuses a folder without it)
+STORE_MARKER = ".arecibo-case-store"
+#: the name of a stored case: the 24 hex digits of :func:`case_key` and ``.json``
+CASE_FILE = re.compile(r"[0-9a-f]{24}\.json")
+
+
+def stored_cases(folder: Path) -> list[Path]:
+    """The files in ``folder`` that the store wrote (its own naming), never any other file."""
+    return sorted(p for p in Path(folder).glob("*.json") if CASE_FILE.fullmatch(p.name)) if folder.is_dir() else []
+
+
+def is_store(folder: Path) -> bool:
+    """Whether ``folder`` is a case store: it has the marker, or (a store of older code) only stored cases."""
+    folder = Path(folder)
+    if (folder / STORE_MARKER).is_file():
+        return True
+    files = [p for p in folder.iterdir() if p.is_file() and not p.name.startswith(".")] if folder.is_dir() else []
+    return bool(files) and all(CASE_FILE.fullmatch(p.name) for p in files)
 
 
 def _clean(value):
@@ -247,23 +270,106 @@ def validate_cases(cases: pd.DataFrame) -> None:
             if col in INTEGER_COLUMNS and value is not None:
                 if isinstance(value, bool) or not (isinstance(value, (int, np.integer)) or float(value).is_integer()):
                     raise ConfigError(f"cases row {i} column {col!r}", value, "a whole number")
-        spec = case_spec(row)
         try:
+            spec = case_spec(row)
             _config(spec)
-            _check_run(spec)
+            _check_run(spec, row)
         except ConfigError as exc:
             raise ConfigError(f"cases row {i}: {exc.field}", exc.value, exc.valid) from None
 
 
-def _check_run(spec: dict) -> None:
-    """The run columns a case's simulation would refuse, refused before any case runs."""
+#: the run columns that shape the gusts (given without turbulence_intensity they would do nothing)
+TURBULENCE_COLUMNS = ("length_scale_m", "seed", "spectrum", "n_harmonics", "max_frequency_hz")
+#: the run columns that are numbers
+NUMBER_COLUMNS = (
+    "wind_speed_m_s",
+    "wind_direction_deg",
+    "turbulence_intensity",
+    "length_scale_m",
+    "seed",
+    "n_harmonics",
+    "max_frequency_hz",
+    "duration_s",
+    "output_step_s",
+)
+
+
+def _given(row: dict, column: str) -> bool:
+    value = row.get(column)
+    return value is not None and not (isinstance(value, float) and math.isnan(value))
+
+
+def _check_run(spec: dict, row: dict | None = None) -> None:
+    """The run columns a case's simulation would refuse, or in which a value would do nothing, refused before any
+    case runs (the same rules as the command line's flags), and a case above the size limits
+    (:mod:`~arecibo_casadi.budget`)."""
+    from . import budget
+    from .model.wind import SteadyWind, Turbulence
+    from .simulate import _n_outputs
     from .simulate.integrators import SolverOptions, get_backend
 
-    if not isinstance(spec["jit"], (bool, np.bool_)):
-        raise ConfigError("jit", spec["jit"], "True or False")
+    row = row if row is not None else {}
+    for col in NUMBER_COLUMNS:
+        value = spec[col]
+        if value is None:
+            continue
+        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+            raise ConfigError(col, value, "a number")
+        if not math.isfinite(float(value)):
+            raise ConfigError(col, value, "a finite number")
+    for col in ("jit", "dynamic"):
+        if not isinstance(spec[col], (bool, np.bool_)):
+            raise ConfigError(col, spec[col], "True or False")
+    speed = float(spec["wind_speed_m_s"])
+    mean = SteadyWind(speed_m_s=speed, direction_deg=float(spec["wind_direction_deg"]))
+    if speed == 0 and _given(row, "wind_direction_deg") and float(spec["wind_direction_deg"]) != 0:
+        raise ConfigError("wind_direction_deg", spec["wind_direction_deg"], "left out at 0 m/s (there is no wind)")
+    turbulent = spec["turbulence_intensity"] is not None
+    if turbulent:
+        if speed == 0:
+            raise ConfigError(
+                "turbulence_intensity", spec["turbulence_intensity"], "left out at 0 m/s (it is sigma_u / mean speed)"
+            )
+        if not spec["dynamic"]:
+            raise ConfigError("turbulence_intensity", spec["turbulence_intensity"], "left out of a static case")
+        for col in ("seed", "n_harmonics"):
+            if not float(spec[col]).is_integer():
+                raise ConfigError(col, spec[col], "a whole number")
+        Turbulence(
+            intensity=float(spec["turbulence_intensity"]),
+            length_scale_m=float(spec["length_scale_m"]),
+            seed=int(spec["seed"]),
+            spectrum=spec["spectrum"],
+            n_harmonics=int(spec["n_harmonics"]),
+            max_frequency_hz=float(spec["max_frequency_hz"]),
+        )
+    else:
+        for col in TURBULENCE_COLUMNS:
+            if _given(row, col):
+                raise ConfigError(col, row[col], "given with turbulence_intensity only (it shapes the gusts)")
+    del mean
     backend = get_backend(str(spec["integrator"]))
+    if not spec["dynamic"]:
+        return
+    _n_outputs(float(spec["duration_s"]), float(spec["output_step_s"]))
     if spec["jit"]:
         backend.check_options(SolverOptions(jit=True), float(spec["output_step_s"]))
+    config = _config(spec)
+    estimate = budget.simulation(
+        config,
+        float(spec["duration_s"]),
+        float(spec["output_step_s"]),
+        backend.name,
+        turbulent,
+        n_harmonics=int(spec["n_harmonics"]) if turbulent else 0,
+    )
+    over = estimate.over()
+    if over:
+        raise ConfigError(
+            "duration_s",
+            spec["duration_s"],
+            f"a case within the size limits ({estimate.describe()}: {'; '.join(over)})",
+        )
 
 
 def preset_where_missing(cases: pd.DataFrame) -> pd.DataFrame:
@@ -413,7 +519,7 @@ def run_sweep(
     *,
     workers: int | None = None,
     scheduler: str | None = None,
-    scheduler_timeout_s: float = 10.0,
+    scheduler_timeout_s: float | None = None,
     cache_dir: str | Path | None = None,
     progress: bool = True,
     description: str = "sweep",
@@ -431,6 +537,14 @@ def run_sweep(
         raise ConfigError("cases", type(cases).__name__, "a non-empty pandas DataFrame, one row per case")
     if workers is not None and not (isinstance(workers, int) and not isinstance(workers, bool) and workers >= 1):
         raise ConfigError("workers", workers, "an integer >= 1")
+    if scheduler is None and scheduler_timeout_s is not None:
+        raise ConfigError(
+            "scheduler-timeout", scheduler_timeout_s, "given with a scheduler only (it is the wait for --scheduler)"
+        )
+    if scheduler is not None and workers is not None:
+        raise ConfigError("workers", workers, "left out with a scheduler (the cluster's workers run the cases)")
+    if scheduler_timeout_s is None:
+        scheduler_timeout_s = DEFAULT_SCHEDULER_TIMEOUT_S
     if not (isinstance(scheduler_timeout_s, (int, float)) and 0 < scheduler_timeout_s <= 3600):
         raise ConfigError("scheduler_timeout_s", scheduler_timeout_s, "a number of seconds in (0, 3600]")
     if scheduler is not None:
@@ -440,6 +554,7 @@ def run_sweep(
     from .outputs import ensure_writable_dir
 
     ensure_writable_dir("cache_dir", cache)
+    (cache / STORE_MARKER).touch()
     rows = cases.to_dict(orient="records")
     specs = [case_spec(r) for r in rows]
     keys = [case_key(s) for s in specs]
@@ -454,6 +569,10 @@ def run_sweep(
             todo.append(i)
 
     client = None
+    if scheduler is not None and not todo:
+        import sys
+
+        print(f"{description}: every case was in the store; the scheduler {scheduler} was not used", file=sys.stderr)
     if scheduler is not None and todo:
         from dask.distributed import Client
 

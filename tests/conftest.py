@@ -8,3 +8,22 @@ from arecibo_casadi import original, solve_equilibrium
 @pytest.fixture(scope="session")
 def eq_original():
     return solve_equilibrium(original())
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _system_temp_folder(tmp_path_factory):
+    """The system's temporary folder of this test session, so that what the code puts there (the results of a
+    run whose own folder failed: arecibo-simulate-*) goes with the session's tmp_path, not into /tmp for good."""
+    import os
+    import tempfile
+
+    folder = tmp_path_factory.mktemp("system-tmp")
+    saved_env, saved_dir = os.environ.get("TMPDIR"), tempfile.tempdir
+    os.environ["TMPDIR"] = str(folder)
+    tempfile.tempdir = str(folder)
+    yield folder
+    tempfile.tempdir = saved_dir
+    if saved_env is None:
+        os.environ.pop("TMPDIR", None)
+    else:
+        os.environ["TMPDIR"] = saved_env

@@ -49,7 +49,7 @@ CONFIG_FLAGS = {
     "--cable-material": ([], "plasma_rope"),
     "--keff": ([], "rigid"),
     "--tower-top-model": ([], "exact"),
-    "--cable-drag-law": ([], "cross_flow"),
+    "--cable-drag-law": (["--wind-speed", "5"], "cross_flow"),
     "--cable-damping-law": ([], "material"),
     "--wind-speed": ([], "5"),
     "--wind-direction": (["--wind-speed", "5"], "30"),
@@ -62,7 +62,11 @@ CONFIG_FLAGS = {
 }
 #: subcommand -> flag -> (arguments it needs besides the base, its value or None for a switch, kind)
 FLAGS = {
-    "equilibrium": {**{f: (*v, "call") for f, v in CONFIG_FLAGS.items()}, "--json": ([], None, "output")},
+    "equilibrium": {
+        **{f: (*v, "call") for f, v in CONFIG_FLAGS.items() if f != "--cable-damping-law"},
+        "--cable-damping-law": ([], "material", "refused"),
+        "--json": ([], None, "output"),
+    },
     "settle": {
         **{f: (*v, "call") for f, v in CONFIG_FLAGS.items()},
         "--duration": ([], "20", "call"),
@@ -129,7 +133,12 @@ FLAGS = {
         "--store": ([], "functions", "output"),
     },
     "optimise": {
-        **{f: (*v, "call") for f, v in CONFIG_FLAGS.items() if f not in ("--attach-radius", "--wind-direction")},
+        **{
+            f: (*v, "call")
+            for f, v in CONFIG_FLAGS.items()
+            if f not in ("--attach-radius", "--wind-direction", "--cable-damping-law")
+        },
+        "--cable-damping-law": ([], "material", "refused"),
         "--attach-radius": ([], "40", "refused"),
         "--wind-direction": ([], "30", "refused"),
         "--directions": ([], "0,60", "call"),
@@ -184,6 +193,27 @@ REFUSED = [
     ("simulate", ["--no-ramp", "--wind-speed", "5", "--cascade"], "--no-ramp"),
     ("simulate", ["--ramp-end", "2", "--wind-speed", "5", "--break-cable", "T3:main:1@1"], "--ramp-end"),
     ("optimise", ["--wind-direction", "45"], "--wind-direction"),
+    # issue 28 item 9: flags that did nothing, exit 0, with another config hash
+    *(
+        (c, argv, flag)
+        for c in ("equilibrium", "settle", "modal", "simulate", "optimise")
+        for argv, flag in (
+            (["--backstay-cables", "3", "--keff", "1e7"], "--backstay-cables"),
+            (["--tower-top-model", "exact", "--keff", "rigid"], "--tower-top-model"),
+            (
+                ["--tiedown-tension", "1e5", "--preset", "upgraded_as_built"]
+                + [a for t in ("T1", "T2", "T3") for a in ("--remove-cables", f"{t}:tiedown:2")],
+                "--tiedown-tension",
+            ),
+        )
+    ),
+    *(
+        (c, ["--cable-drag-law", "cross_flow"], "--cable-drag-law")
+        for c in ("equilibrium", "settle", "modal", "simulate")
+    ),
+    ("optimise", ["--cable-drag-law", "cross_flow", "--wind-speed", "0"], "--cable-drag-law"),
+    ("equilibrium", ["--cable-damping-law", "material"], "--cable-damping-law"),
+    ("optimise", ["--cable-damping-law", "material"], "--cable-damping-law"),
     ("optimise", ["--attach-radius", "50"], "--attach-radius"),
 ]
 

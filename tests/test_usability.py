@@ -122,7 +122,7 @@ def test_sweep_and_cache_commands(tmp_path, capsys):
     capsys.readouterr()
     assert cli.main(["cache", "list", "--cache-dir", str(store)]) == 0
     assert "2 stored case(s)" in capsys.readouterr().out
-    assert cli.main(["cache", "clear", "--cache-dir", str(store), "--store", "cases"]) == 0
+    assert cli.main(["cache", "clear", "--cache-dir", str(store), "--store", "cases", "--yes"]) == 0
     assert not list(store.glob("*.json"))
     capsys.readouterr()
     assert cli.main(["cache", "list", "--store", "functions"]) == 0

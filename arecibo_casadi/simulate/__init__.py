@@ -177,6 +177,15 @@ class Simulation:
         if not summary_path.is_file():
             raise ConfigError("folder", str(folder), "a folder written by Simulation.save (with summary.json)")
         summary = json.loads(summary_path.read_text())
+        if "events" in summary or not (folder / "indicators.csv").is_file():
+            what = (
+                "a failure run's folder (its timeseries.csv and cables.csv read with pandas)"
+                if "events" in summary
+                else "incomplete (no indicators.csv)"
+            )
+            raise ConfigError(
+                "folder", str(folder), f"a folder written by Simulation.save (with indicators.csv); this one is {what}"
+            )
         prov = summary["provenance"]
         config = AreciboConfig.from_dict(prov["config"])
         if (folder / "timeseries.parquet").is_file():
@@ -278,6 +287,9 @@ def simulate(
     :mod:`arecibo_casadi.settle`); the thesis's runs have none.
     """
     # every check before any graph is built
+    from ..equilibrium import check_inputs
+
+    check_inputs(config)
     wind_field = _as_field(wind)
     n_out = _n_outputs(duration_s, output_step_s)
     backend = get_backend(integrator)

@@ -104,7 +104,7 @@ def common_arguments(parser: argparse.ArgumentParser, *, sweep: bool = True) -> 
             "--scheduler", metavar="ADDRESS", help="a running Dask scheduler, e.g. tcp://127.0.0.1:8786"
         )
         parser.add_argument(
-            "--scheduler-timeout", type=float, default=10.0, metavar="S", help="wait for the scheduler (default 10)"
+            "--scheduler-timeout", type=float, metavar="S", help="wait for the scheduler (default 10; with --scheduler)"
         )
         parser.add_argument(
             "--cache-dir", type=folder_argument, help="finished-case store (default ~/.cache/arecibo_casadi/cases)"
