@@ -522,9 +522,10 @@ def _estimate(estimate, force: bool, hint: str) -> None:
 
 def cmd_settle(args) -> int:
     from . import budget
-    from .settle import settle
+    from .settle import check_times, settle
 
     config = config_from_args(args)
+    check_times(args.duration, args.output_step)  # before the estimate, which would print first
     _estimate(
         budget.settle(config, args.duration, args.output_step),
         args.force,
@@ -1023,7 +1024,8 @@ def cmd_sweep(args) -> int:
         raise ConfigError("--out", str(out), "a .csv or .parquet file")
     ensure_writable_dir("--out", out.parent if str(out.parent) else ".")
     try:
-        cases = pd.read_csv(cases_path)
+        # only an empty cell is missing (the preset's value): a literal 'nan' or 'NA' is refused, not taken as one
+        cases = pd.read_csv(cases_path, keep_default_na=False, na_values=[""])
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
         raise ConfigError("CASES", str(cases_path), f"a readable CSV file ({exc})") from None
     result = run_sweep(

@@ -133,6 +133,25 @@ class SettleResult:
 MIN_SAMPLES = 20
 
 
+def check_times(duration_s: float, output_step_s: float) -> int:
+    """The number of output steps of a settle run, or ConfigError: a finite duration, and an output step that
+    divides it into at least :data:`MIN_SAMPLES` samples (the settled check reads the last tenth of the run)."""
+    if not (isinstance(duration_s, (int, float)) and duration_s > 0 and math.isfinite(duration_s)):
+        raise ConfigError("duration_s", duration_s, "a finite number > 0")
+    ok = isinstance(output_step_s, (int, float)) and math.isfinite(output_step_s)
+    if not (ok and 0 < output_step_s <= duration_s / MIN_SAMPLES):
+        raise ConfigError(
+            "output_step_s",
+            output_step_s,
+            f"a number in (0, duration_s / {MIN_SAMPLES} = {duration_s / MIN_SAMPLES:g}] (the settled check reads "
+            "the last tenth of the run, which needs samples)",
+        )
+    n_total = int(round(duration_s / output_step_s))
+    if abs(n_total * output_step_s - duration_s) > 1e-9 * duration_s:
+        raise ConfigError("output_step_s", output_step_s, f"a divisor of duration_s = {duration_s:g}")
+    return n_total
+
+
 def settle(
     config: AreciboConfig,
     *,
@@ -153,20 +172,9 @@ def settle(
     equilibrium under the same wind (``distance_from_equilibrium_m``; :attr:`SettleResult.warnings`). Ctrl-C raises
     :class:`~arecibo_casadi.interrupt.Interrupted` with the time reached.
     """
-    if not (duration_s > 0 and math.isfinite(duration_s)):
-        raise ConfigError("duration_s", duration_s, "a finite number > 0")
+    n_total = check_times(duration_s, output_step_s)
     if not (extra_damping_per_s >= 0 and math.isfinite(extra_damping_per_s)):
         raise ConfigError("extra_damping_per_s", extra_damping_per_s, "a finite number >= 0")
-    if not (output_step_s > 0 and math.isfinite(output_step_s) and output_step_s <= duration_s / MIN_SAMPLES):
-        raise ConfigError(
-            "output_step_s",
-            output_step_s,
-            f"a number in (0, duration_s / {MIN_SAMPLES} = {duration_s / MIN_SAMPLES:g}] (the settled check reads "
-            "the last tenth of the run, which needs samples)",
-        )
-    n_total = int(round(duration_s / output_step_s))
-    if abs(n_total * output_step_s - duration_s) > 1e-9 * duration_s:
-        raise ConfigError("output_step_s", output_step_s, f"a divisor of duration_s = {duration_s:g}")
     if not (chunk_s > 0 and math.isfinite(chunk_s)):
         raise ConfigError("chunk_s", chunk_s, "a finite number > 0")
     if not isinstance(wind, SteadyWind):

@@ -136,7 +136,10 @@ def is_store(folder: Path) -> bool:
 
 
 def _clean(value):
-    """JSON-safe scalars (numpy types, NaN as None)."""
+    """JSON-safe scalars (numpy types, NaN as None; 'True'/'False' of a column that mixes them with other text as
+    booleans)."""
+    if isinstance(value, str) and value.strip().lower() in ("true", "false"):
+        return value.strip().lower() == "true"
     if isinstance(value, (np.integer,)):
         return int(value)
     if isinstance(value, (np.floating, float)):
@@ -219,7 +222,16 @@ def _config(spec: dict):
             overrides[key] = tuple(part for part in value.replace(";", " ").split() if part)
         elif isinstance(value, list):
             overrides[key] = tuple(value)
-    return cfg.replace(**overrides) if overrides else cfg
+    try:
+        return cfg.replace(**overrides) if overrides else cfg
+    except ConfigError as exc:
+        if exc.field == "remove-cables" and "network.removed" in overrides:
+            raise ConfigError(
+                "network.removed",
+                exc.value,
+                f"{exc.valid}; several removals in one cell are separated by spaces or ';' (T3:aux:1; T3:main:1)",
+            ) from None
+        raise
 
 
 def config_columns() -> list[str]:
