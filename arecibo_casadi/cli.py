@@ -642,7 +642,7 @@ def _save_or_fallback(folder, what: str, save) -> tuple[Path, bool]:
         with RunFolder(other, what, quiet=True) as written:
             save(other)
         print(
-            f"arecibo: could not write {folder} ({exc}); the results are in {other} ({len(written.written)} files)",
+            f"arecibo: could not write {folder} ({exc}); the results ({len(written.written)} files) are in {other}",
             file=sys.stderr,
         )
         return other, True
@@ -896,6 +896,7 @@ def cmd_optimise(args) -> int:
         width = max(len(k) for k, _ in rows)
         for k, v in rows:
             print(f"{k:<{width}}  {v}")
+        print_warnings(s["warnings"])
     return 0
 
 

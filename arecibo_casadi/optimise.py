@@ -100,6 +100,18 @@ class AttachmentOptimum:
     #: the configuration at the optimum (the given one with the optimal attachment radius)
     config: AreciboConfig | None = None
 
+    @property
+    def warnings(self) -> list[str]:
+        """An optimum on a bound of the radius: the problem's own optimum may lie beyond it."""
+        lo, hi = self.problem.radius_bounds_m
+        for bound, name in ((lo, "lower"), (hi, "upper")):
+            if abs(self.attach_radius_m - bound) <= 1e-6 * (hi - lo):
+                return [
+                    f"the optimum {self.attach_radius_m:.6g} m is on the {name} bound of the radius ({bound:g} m): "
+                    "the unbounded optimum may lie beyond it (widen --min-radius/--max-radius)"
+                ]
+        return []
+
     def summary(self) -> dict:
         from dataclasses import asdict
 
@@ -123,7 +135,7 @@ class AttachmentOptimum:
             "weight_tilt": self.problem.weight_tilt,
             "safety_factor": self.problem.safety_factor,
             "aggregate": self.problem.aggregate,
-            "warnings": [],
+            "warnings": self.warnings,
             "provenance": None if self.config is None else provenance(self.config, problem=asdict(self.problem)),
         }
 
@@ -304,9 +316,34 @@ def optimise_attachment(
     stats = solver.stats()
     status = stats.get("return_status", "")
     if not stats.get("success", False):
+        g = np.asarray(sol["g"]).ravel()
+        over = np.maximum(np.asarray(lbg) - g, 0.0) + np.maximum(g - np.asarray(ubg), 0.0)
+        groups = {"static balance": [], "tension limit": [], "tower-top motion limit": [], "tilt cap": []}
+        for k in range(nd):
+            at = nq + k * per_direction
+            groups["static balance"].append(over[at : at + nq].max(initial=0.0))
+            groups["tension limit"].append(over[at + nq : at + nq + n_tensions].max(initial=0.0))
+            groups["tower-top motion limit"].append(over[at + nq + n_tensions : at + nq + n_tensions + 3].max())
+            groups["tilt cap"].append(over[at + nq + n_tensions + 3])
+        violated = [f"{name} by {max(v):.3g}" for name, v in groups.items() if max(v) > 1e-6]
+        if not violated or not np.all(np.isfinite(g)):
+            # no violation to name at the last iterate: say what the start breaks, from the rootfinder's figures
+            allowed = float(np.min(strengths)) / problem.safety_factor
+            worst = max(rw["max_tension_per_cable_n"] for rw in rows)
+            violated = [
+                f"tension limit (no finite violation there; at the start, {initial_radius_m:g} m, the largest "
+                f"tension per real cable is {worst:.4g} N against the allowed {allowed:.4g} N)"
+            ]
+        what = (
+            "; at the last iterate the " + ", the ".join(violated) + " (tension in N per element, motion in m; "
+            f"allowed tension: breaking strength / safety factor {problem.safety_factor:g}; motion limit "
+            f"{TOWER_DEFLECTION_LIMIT_M:g} m; radius in [{lo:g}, {hi:g}] m)"
+            if violated
+            else ""
+        )
         raise ConvergenceError(
-            "IPOPT did not solve the attachment problem",
-            residual_norm=float(np.max(np.abs(np.asarray(sol["g"])[:nq]))),
+            "IPOPT did not solve the attachment problem" + what,
+            residual_norm=float(np.max(np.abs(g[:nq]))),
             iterations=int(stats.get("iter_count", -1)),
             detail=status,
         )

@@ -83,17 +83,27 @@ def plot_mode_shapes(modal, modes: list[int], path: str | Path, amplitude_m: flo
     return path
 
 
+def _legend_label(column: str) -> str:
+    """A column as a legend reads it: ``tower_top_tension_t1_n`` -> ``T1``, ``..._t3_aux_b_n`` -> ``T3 aux b``."""
+    import re
+
+    m = re.search(r"_(t[123](?:_[a-z]+)*)_(?:m|n|rad)$", column)
+    return m.group(1).replace("_", " ").replace("t", "T", 1) if m else column
+
+
 def _panel_figure(frame, panels, title):
-    fig, axes = plt.subplots(len(panels), 1, figsize=(8, 2.4 * len(panels)), sharex=True, squeeze=False)
+    fig, axes = plt.subplots(len(panels), 1, figsize=(8, 2.4 * len(panels) + 0.4), sharex=True, squeeze=False)
     for ax, (columns, ylabel) in zip(axes[:, 0], panels, strict=True):
         for col in columns:
-            ax.plot(frame.time_s, frame[col], lw=1, label=col)
+            ax.plot(frame.time_s, frame[col], lw=1, label=_legend_label(col))
         ax.set_ylabel(ylabel)
         ax.grid(True, alpha=0.3)
+        # no offset text (it would sit on the title): the tick labels carry their full value
+        ax.ticklabel_format(axis="y", useOffset=False)
         if len(columns) > 1:
             ax.legend(fontsize=7, loc="best")
     axes[-1, 0].set_xlabel("time [s]")
-    axes[0, 0].set_title(title, fontsize=10)
+    fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     return fig
 
@@ -108,8 +118,9 @@ def simulation_figures(sim) -> dict:
     for i, axis in enumerate("xyz"):
         f[f"d{axis}_m"] = f[f"cm_{axis}_m"] - ref[i]
     w = sim.wind.mean
+    turb = sim.wind.turbulence
     title = f"{sim.config.name}: {w.speed_m_s:g} m/s toward {w.direction_deg:g} deg" + (
-        ", turbulent" if sim.wind.turbulence is not None else ""
+        f", turbulence intensity {turb.intensity:g}, seed {turb.seed}" if turb is not None else ""
     )
     title += f" ({sim.integrator})"
     towers = ("t1", "t2", "t3")
@@ -194,7 +205,9 @@ def plot_network(eq):
         tri = np.vstack([corners, corners[:1]])
         ax.plot(tri[:, i], tri[:, j], color="k", lw=1)
         for t, top in enumerate(eq.tower_top_positions_m):
-            ax.annotate(f"T{t + 1}", top[[i, j]], fontsize=8, xytext=(4, 4), textcoords="offset points")
+            # in the elevation T2 and T3 stand at the same X and height: T3's label goes below, T2's above
+            dy = -10 if (j == 2 and t == 2) else 4
+            ax.annotate(f"T{t + 1}", top[[i, j]], fontsize=8, xytext=(4, dy), textcoords="offset points")
         ax.set_xlabel("X [m]")
         ax.set_ylabel("Y [m]" if j == 1 else "Z [m]")
         if j == 1:

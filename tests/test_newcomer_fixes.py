@@ -335,3 +335,10 @@ def test_issue24_height_mode_failure_run_holds_still_without_a_break():
     run = simulate_failure(cfg, duration_s=2.0, output_step_s=0.1)
     motion = np.abs(run.states - run.states[:, :1]).max()
     assert motion < 1e-6, motion
+
+
+def test_item18_optimise_says_what_is_infeasible_and_warns_at_a_bound(capsys):
+    assert cli.main(["optimise", "attachment", "--safety-factor", "100"]) == 3
+    assert "tension limit" in capsys.readouterr().err
+    assert cli.main(["optimise", "attachment", "--max-radius", "39", "--json"]) == 0
+    assert "upper bound" in json.loads(capsys.readouterr().out)["warnings"][0]
