@@ -129,8 +129,8 @@ class SettleResult:
         }
 
 
-#: the fewest output samples of a settle run (its last tenth must hold at least two)
-MIN_SAMPLES = 20
+#: the fewest output steps of a settle run (its last tenth must hold at least two samples)
+MIN_SAMPLES = 10
 
 
 def check_times(duration_s: float, output_step_s: float) -> int:

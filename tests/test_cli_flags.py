@@ -70,7 +70,7 @@ FLAGS = {
     "settle": {
         **{f: (*v, "call") for f, v in CONFIG_FLAGS.items()},
         "--duration": ([], "20", "call"),
-        "--output-step": ([], "2", "call"),
+        "--output-step": ([], "0.5", "call"),
         "--extra-damping": ([], "0.5", "call"),
         "--force": (["--duration", "1e7"], None, "force"),
         "--json": ([], None, "output"),
@@ -131,6 +131,7 @@ FLAGS = {
         "--cache-dir": ([], "DIR", "output"),
         "--limit": ([], "3", "output"),
         "--store": ([], "functions", "output"),
+        "--yes": ([], None, "output"),
     },
     "optimise": {
         **{

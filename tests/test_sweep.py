@@ -50,13 +50,27 @@ def test_interrupted_sweep_resumes(tmp_path):
     assert list(res.cached) == [True, False, False]
 
 
-def test_failing_case_is_recorded_counted_and_not_stored(tmp_path):
-    """A case that fails while running (here: an output step that does not divide its duration) is recorded with
-    its error, counted in attrs["n_failed"], not stored, and does not stop the sweep."""
-    cases = pd.DataFrame({"wind_speed_m_s": 5.0, "duration_s": [2.0, 2.05], "output_step_s": 0.1})
+def test_failing_case_is_recorded_counted_and_not_stored(tmp_path, monkeypatch):
+    """A case that fails while running (here: an integration failure made on purpose; an output step that does not
+    divide its duration is refused before any case runs, issue 28) is recorded with its error, counted in
+    attrs["n_failed"], not stored, and does not stop the sweep."""
+    import importlib
+
+    from arecibo_casadi.errors import IntegrationError
+
+    module = importlib.import_module("arecibo_casadi.simulate")
+    real = module.simulate
+
+    def failing(config, wind, duration_s, **kwargs):
+        if duration_s == 3.0:
+            raise IntegrationError("made to fail", time_reached_s=1.0)
+        return real(config, wind, duration_s, **kwargs)
+
+    monkeypatch.setattr(module, "simulate", failing)
+    cases = pd.DataFrame({"wind_speed_m_s": 5.0, "duration_s": [2.0, 3.0], "output_step_s": 0.1})
     res = run_sweep(cases, workers=1, cache_dir=tmp_path, progress=False)
     assert res.error.iloc[0] == ""
-    assert "output_step_s" in res.error.iloc[1]
+    assert "made to fail" in res.error.iloc[1]
     assert res.attrs["n_failed"] == 1
     assert len(list(tmp_path.glob("*.json"))) == 1  # failures are retried, not stored
 
