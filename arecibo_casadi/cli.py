@@ -328,20 +328,9 @@ def _refuse_removed_tiedowns(args):
     why = _refuse_tiedown_tension(args)
     if why:
         return why
-    removed = (_base_config(args).network.removed or ()) + tuple(args.remove_cables or ())
-    from .config import parse_removal
+    from .geometry import derive
 
-    gone = {}
-    for text in removed:
-        try:
-            tower, kind, count = parse_removal(text)
-        except ConfigError:
-            return None  # the configuration refuses it itself, naming the removal
-        gone[tower, kind] = gone.get((tower, kind), 0) + count
-    per_corner = _base_config(args).network.tiedowns_per_corner
-    if all(gone.get((t, "tiedown"), 0) >= per_corner for t in range(3)):
-        return "every tiedown is removed"
-    return None
+    return None if derive(config_from_args(args)).tiedowns else "every tiedown is removed"
 
 
 def _refuse_damping_at_rest(args):
@@ -510,6 +499,16 @@ def cmd_equilibrium(args) -> int:
     else:
         _print_equilibrium_table(s)
     return 0
+
+
+def _estimate_run(args, config, wind) -> None:
+    """The size check of a time run (plain or failure) before anything is built."""
+    from . import budget
+
+    estimate = budget.simulation(
+        config, args.duration, args.output_step, args.integrator, wind.turbulence is not None, wind.n_harmonics
+    )
+    _estimate(estimate, args.force, "shorten --duration or raise --output-step")
 
 
 def _estimate(estimate, force: bool, hint: str) -> None:
@@ -697,7 +696,6 @@ def _failure_run(args) -> bool:
 
 def cmd_failure(args) -> int:
     """``arecibo simulate`` with --break-cable or --cascade: a failure run (:mod:`arecibo_casadi.failure`)."""
-    from . import budget
     from .failure import COLLAPSE_DROP_M, RUPTURE_S, CableBreak, SocketSlip, parse_threshold, simulate_failure
     from .model.wind import WindField
     from .outputs import ensure_writable_dir
@@ -709,18 +707,7 @@ def cmd_failure(args) -> int:
     base = wind_field_from_args(args)
     wind = WindField(mean=base.mean, ramp=None, turbulence=base.turbulence)  # from the steady-wind equilibrium
     out = ensure_writable_dir("--out", args.out) if args.out is not None else None
-    _estimate(
-        budget.simulation(
-            config,
-            args.duration,
-            args.output_step,
-            args.integrator,
-            wind.turbulence is not None,
-            n_harmonics=wind.n_harmonics,
-        ),
-        args.force,
-        "shorten --duration or raise --output-step",
-    )
+    _estimate_run(args, config, wind)
     run = simulate_failure(
         config,
         wind,
@@ -793,7 +780,6 @@ def cmd_failure(args) -> int:
 
 
 def cmd_simulate(args) -> int:
-    from . import budget
     from .outputs import ensure_writable_dir
     from .simulate import simulate
 
@@ -802,18 +788,7 @@ def cmd_simulate(args) -> int:
     config = config_from_args(args)
     wind = wind_field_from_args(args)
     out = ensure_writable_dir("--out", args.out) if args.out is not None else None
-    _estimate(
-        budget.simulation(
-            config,
-            args.duration,
-            args.output_step,
-            args.integrator,
-            wind.turbulence is not None,
-            n_harmonics=wind.n_harmonics,
-        ),
-        args.force,
-        "shorten --duration or raise --output-step",
-    )
+    _estimate_run(args, config, wind)
     sim = simulate(
         config,
         wind,

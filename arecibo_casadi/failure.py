@@ -125,6 +125,7 @@ class Slot:
     chain: int
     area_fraction: float
     drag_fraction: float
+    side: str | None = None  #: an as-built auxiliary's side ('a', 'b'; its chain T3:aux:a), None otherwise
 
 
 def cable_slots(config: AreciboConfig) -> list[Slot]:
@@ -135,17 +136,12 @@ def cable_slots(config: AreciboConfig) -> list[Slot]:
         for kind, count, area in ch.kinds:
             for _ in range(count):
                 f = area / ch.area_m2
-                slots.append(Slot(ch.tower, kind, j, f, f))
+                side = ch.name[-1] if ch.name.count(":") == 2 else None
+                slots.append(Slot(ch.tower, kind, j, f, f, side))
     # a break takes the side-b auxiliary before the side-a one (the removal rule of geometry.cable_chains)
     order = {ch.name: (0 if ch.name.endswith(":b") else 1) for ch in chains}
     slots.sort(key=lambda s: (s.tower, s.kind, order[chains[s.chain].name]))
     return slots
-
-
-def _side_of(config: AreciboConfig, slot: Slot) -> str | None:
-    """The side ('a', 'b') of an as-built auxiliary's chain, None for any other cable."""
-    name = derive(config).chains[slot.chain].name
-    return name[-1] if name.count(":") == 2 else None
 
 
 def parse_threshold(text: str) -> float | dict:
@@ -340,7 +336,7 @@ def simulate_failure(
                 "break-cable", b.label, f"a break time on the output grid (a multiple of {output_step_s:g} s)"
             )
         if b.side is not None and not any(
-            s_.tower == b.tower and s_.kind == "aux" and _side_of(config, s_) == b.side for s_ in slots
+            s_.tower == b.tower and s_.kind == "aux" and s_.side == b.side for s_ in slots
         ):
             raise ConfigError("break-cable", b.label, f"an auxiliary that T{b.tower + 1} has (as-built layout)")
         remaining[b.tower, b.kind] = remaining.get((b.tower, b.kind), 0) - b.count
@@ -429,14 +425,14 @@ def simulate_failure(
         for k, s_ in enumerate(slots):
             if len(taken) == count:
                 break
-            if side is not None and _side_of(config, s_) != side:
+            if side is not None and s_.side != side:
                 continue
             if intact[k] and s_.tower == tower and s_.kind == kind and slot in (None, k):
                 intact[k] = False
                 events[k] = [t, rupture_s, s_.area_fraction, s_.drag_fraction, 0.0]
                 taken.append(k)
         if taken:
-            named = side if side is not None else _side_of(config, slots[taken[0]]) if slot is not None else None
+            named = side if side is not None else slots[taken[0]].side if slot is not None else None
             record.append(
                 {
                     "time_s": t,
@@ -456,7 +452,7 @@ def simulate_failure(
                 }
             )
         # the removal counts what did break, once (a scheduled and a threshold break at one step are one cable)
-        broken_keys.extend((slots[k].tower, slots[k].kind, _side_of(config, slots[k])) for k in taken)
+        broken_keys.extend((slots[k].tower, slots[k].kind, slots[k].side) for k in taken)
         return taken
 
     groups = group_index(config)

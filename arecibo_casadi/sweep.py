@@ -333,7 +333,7 @@ def _check_run(spec: dict, row: dict | None = None) -> None:
         if not isinstance(spec[col], (bool, np.bool_)):
             raise ConfigError(col, spec[col], "True or False")
     speed = float(spec["wind_speed_m_s"])
-    mean = SteadyWind(speed_m_s=speed, direction_deg=float(spec["wind_direction_deg"]))
+    SteadyWind(speed_m_s=speed, direction_deg=float(spec["wind_direction_deg"]))  # its own range checks
     if speed == 0 and _given(row, "wind_direction_deg") and float(spec["wind_direction_deg"]) != 0:
         raise ConfigError("wind_direction_deg", spec["wind_direction_deg"], "left out at 0 m/s (there is no wind)")
     turbulent = spec["turbulence_intensity"] is not None
@@ -355,7 +355,6 @@ def _check_run(spec: dict, row: dict | None = None) -> None:
         for col in TURBULENCE_COLUMNS:
             if _given(row, col):
                 raise ConfigError(col, row[col], "given with turbulence_intensity only (it shapes the gusts)")
-    del mean
     backend = get_backend(str(spec["integrator"]))
     if not spec["dynamic"]:
         return
