@@ -338,6 +338,10 @@ def _check_run(spec: dict, row: dict | None = None) -> None:
         raise ConfigError("wind_direction_deg", spec["wind_direction_deg"], "left out at 0 m/s (there is no wind)")
     turbulent = spec["turbulence_intensity"] is not None
     if turbulent:
+        if speed == 0:
+            raise ConfigError(
+                "turbulence_intensity", spec["turbulence_intensity"], "left out at 0 m/s (it is sigma_u / mean speed)"
+            )
         if not spec["dynamic"]:
             raise ConfigError("turbulence_intensity", spec["turbulence_intensity"], "left out of a static case")
         for col in ("seed", "n_harmonics"):

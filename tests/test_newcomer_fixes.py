@@ -195,6 +195,7 @@ def test_item10_one_slip_per_cable_and_a_slip_is_not_called_a_break(capsys):
 @pytest.mark.parametrize(
     "row, field",
     [
+        ({"wind_speed_m_s": [0.0], "turbulence_intensity": [0.1]}, "turbulence_intensity"),
         ({"wind_speed_m_s": [5.0], "seed": [3]}, "seed"),
         ({"wind_speed_m_s": [0.0], "wind_direction_deg": [30.0]}, "wind_direction_deg"),
         ({"dynamic": ["maybe"]}, "dynamic"),

@@ -114,6 +114,30 @@ def common_arguments(parser: argparse.ArgumentParser, *, sweep: bool = True) -> 
         )
 
 
+class Steps:
+    """A study's progress on stderr, as the sweeps show theirs: a bar of its steps (runs, solves), shown only once
+    a study has run 2 s. Use as a context manager; :meth:`done` after each step, naming it."""
+
+    def __init__(self, name: str, total: int | None = None, unit: str = "step"):
+        import sys
+
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=total, desc=name, unit=unit, delay=2.0, file=sys.stderr)
+
+    def done(self, what: str = "") -> None:
+        if what:
+            self.bar.set_postfix_str(what, refresh=False)
+        self.bar.update(1)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.bar.close()
+        return False
+
+
 def study_main(name: str):
     """The ``main(argv)`` of study ``name``."""
     module, _ = STUDIES[name]

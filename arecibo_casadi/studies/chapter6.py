@@ -132,6 +132,7 @@ def cases_turbulence(quick: bool = False) -> pd.DataFrame:
     rows = [
         {"wind_speed_m_s": float(s), "turbulence_intensity": TURBULENCE_INTENSITY, "seed": k, **TURBULENCE_HARMONICS}
         for s in speeds
+        if s > 0  # at 0 m/s the gusts are zero (sigma_u = intensity x mean speed): the steady run is that case
         for k in seeds
     ]
     rows += [{"wind_speed_m_s": float(s)} for s in speeds]  # the steady runs they are compared with

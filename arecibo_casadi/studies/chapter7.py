@@ -42,6 +42,22 @@ THESIS_7_7 = {
     "Using Plasma Rope": ("Increases", "Increases", "Increases", "Decreases", "Constant"),
 }
 COLUMNS_7_7 = ("error_in_fp", "error_out_fp", "tilt", "tension_per_cable", "tower_deflection")
+#: the panels' axis labels, with units (table 7.7's quantities, 70 s averages)
+PANEL_LABELS = {
+    "error_in_fp": "error in FP [m]",
+    "error_out_fp": "error out of FP [m]",
+    "tilt": "tilt [rad]",
+    "tension_per_cable": "tension per cable [N]",
+    "tower_deflection": "tower-top motion [m]",
+}
+#: the swept columns as the panels' x labels, with units
+X_LABELS = {
+    "cables.n_per_tower": "main cables per tower",
+    "tower_radius_m": "tower radius [m]",
+    "platform.mass_kg": "platform mass [kg]",
+    "towers.n_backstay": "backstay cables",
+    "platform.attach_radius_m": "attachment radius [m]",
+}
 #: changes the thesis's text quotes (section, from-to): error in the focal plane, m
 THESIS_CHANGES = {
     "cables.n_per_tower": (-0.8e-3, (3, 7), "section 7.2, tests 46-50"),
@@ -114,9 +130,13 @@ def present(res: pd.DataFrame, out, args, t0: float) -> int:
         f = figs[sel]
         ours[variable] = tuple(_trend(f[c].to_numpy()) for c in COLUMNS_7_7)
         for col, name in enumerate(COLUMNS_7_7):
-            axes[row, col].plot(x, f[name], "o-")
-            axes[row, col].set_title(f"{name} vs {column}", fontsize=8)
-            axes[row, col].grid(True, alpha=0.3)
+            ax = axes[row, col]
+            ax.plot(x, f[name], "o-")
+            ax.set_xlabel(X_LABELS.get(column, column), fontsize=8)
+            ax.set_ylabel(PANEL_LABELS[name], fontsize=8)
+            ax.tick_params(labelsize=7)
+            ax.grid(True, alpha=0.3)
+        axes[row, 0].set_title(variable, fontsize=9, loc="left")
         table = res.loc[sel, ["test", column]].reset_index(drop=True).join(f.reset_index(drop=True))
         table["static_error_in_fp"] = res.loc[sel, "static_error_in_fp_m"].to_numpy()
         table["static_tilt"] = res.loc[sel, "static_tilt_rad"].to_numpy()
@@ -161,8 +181,11 @@ def present(res: pd.DataFrame, out, args, t0: float) -> int:
         ax = axes[-1, col]
         ax.plot(plasma.wind_speed_m_s, fp[name], "o-", label="plasma rope")
         ax.plot(base.wind_speed_m_s, fb[name], "s--", label="steel (original)")
-        ax.set_title(f"{name} vs wind speed", fontsize=8)
+        ax.set_xlabel("wind speed [m/s]", fontsize=8)
+        ax.set_ylabel(PANEL_LABELS[name], fontsize=8)
+        ax.tick_params(labelsize=7)
         ax.grid(True, alpha=0.3)
+    axes[-1, 0].set_title("Using plasma rope, against steel", fontsize=9, loc="left")
     axes[-1, 0].legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(out / "sensitivity.png", dpi=100)

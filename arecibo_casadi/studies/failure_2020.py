@@ -27,7 +27,7 @@ from ..modal import modal_analysis
 from ..model.wind import CALM, SteadyWind
 from ..presets import get_preset
 from ..report import markdown_table, within
-from . import single_study_arguments, study_command
+from . import Steps, single_study_arguments, study_command
 
 NETWORKS = (("lumped", "upgraded"), ("as built", "upgraded_as_built"))
 #: (stage, cables removed before it, the break that ends it)
@@ -112,12 +112,22 @@ def _dynamic_rows(network, stage, run):
 def compute(quick: bool = False) -> FailureResults:
     t0 = time.perf_counter()
     duration = 5.0 if quick else DURATION_S
+    thresholds = (THRESHOLDS[0], THRESHOLDS[-2]) if quick else THRESHOLDS
+    speeds = (10.0,) if quick else (10.0, 20.0)
+    n_breaks = sum(1 for _, _, brk in STAGES if brk is not None)
+    total = len(NETWORKS) * (1 + 2 * n_breaks + len(thresholds) + len(speeds))
+    with Steps("failure_2020", total, unit="run") as steps:
+        return _compute(duration, thresholds, speeds, steps, t0)
+
+
+def _compute(duration, thresholds, speeds, steps, t0) -> FailureResults:
     static, dynamic, check, cascade, wind_rows, modes = [], [], [], [], [], []
     for network, preset in NETWORKS:
         base = get_preset(preset)
         for stage, removed, _ in STAGES:
             static += _static_rows(network, base, stage, removed)
         m = modal_analysis(base)
+        steps.done(f"{network}: statics and modes")
         for name in ("heave", "pitch", "roll", "yaw"):
             k = m.platform_mode(name)
             modes.append(
@@ -141,6 +151,7 @@ def compute(quick: bool = False) -> FailureResults:
                     )
                 except ConvergenceError as exc:
                     runs[integrator] = exc
+                steps.done(f"{network}: {brk} ({integrator})")
             run = runs["cvodes-bdf"]
             if isinstance(run, Exception):
                 continue
@@ -158,7 +169,7 @@ def compute(quick: bool = False) -> FailureResults:
                 )
         # the 1 December cascade from the post-November state
         post_nov = _with_removed(base, STAGES[2][1])
-        for u in (THRESHOLDS[0], THRESHOLDS[-2]) if quick else THRESHOLDS:
+        for u in thresholds:
             run = simulate_failure(
                 post_nov,
                 CALM,
@@ -168,6 +179,7 @@ def compute(quick: bool = False) -> FailureResults:
                 threshold={"T3:main": u, "T3:aux": u},
                 output_step_s=OUTPUT_STEP_S,
             )
+            steps.done(f"{network}: cascade at {u:g}")
             later = [e for e in run.events if e["cause"] == "threshold"]
             cascade.append(
                 {
@@ -184,7 +196,7 @@ def compute(quick: bool = False) -> FailureResults:
                 }
             )
         # the November break under steady wind
-        for speed in (10.0,) if quick else (10.0, 20.0):
+        for speed in speeds:
             w = SteadyWind(speed_m_s=speed, direction_deg=WIND_DIRECTION_DEG)
             run = simulate_failure(
                 _with_removed(base, STAGES[1][1]),
@@ -193,6 +205,7 @@ def compute(quick: bool = False) -> FailureResults:
                 breaks=[CableBreak.parse("T3:main:1@1.0")],
                 output_step_s=OUTPUT_STEP_S,
             )
+            steps.done(f"{network}: {speed:g} m/s")
             t3 = run.groups[run.groups.cable.str.startswith("T3")]
             wind_rows.append(
                 {

@@ -25,7 +25,7 @@ from ..model.parameters import parameter_vector
 from ..model.wind import Ramp, SteadyWind, WindField
 from ..presets import get_preset
 from ..report import markdown_table
-from . import single_study_arguments, study_command
+from . import Steps, single_study_arguments, study_command
 
 #: the configurations compared: (label, preset, changes)
 NETWORKS = (
@@ -71,9 +71,15 @@ def _config(preset: str, changes: dict):
 def compute(quick: bool = False) -> NetworkResults:
     """All cases of the report (``quick``: a 10 s wind run, fewer temperature cases)."""
     t0 = time.perf_counter()
+    with Steps("network", total=len(NETWORKS), unit="network") as steps:
+        return _compute(quick, t0, steps)
+
+
+def _compute(quick: bool, t0: float, steps) -> NetworkResults:
     eq_rows, cable_rows, mode_rows, wind_rows = [], [], [], []
     figures = {}
     for label, preset, changes in NETWORKS:
+        steps.done(label)
         cfg = _config(preset, changes)
         eq = solve_equilibrium(cfg)
         figures[label] = eq

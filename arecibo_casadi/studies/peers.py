@@ -25,7 +25,7 @@ from ..geometry import derive
 from ..modal import modal_analysis
 from ..presets import get_preset
 from ..report import markdown_table
-from . import single_study_arguments, study_command
+from . import Steps, single_study_arguments, study_command
 
 #: (label, preset, changes): every preset with rigid tower tops, and the as-built network without tiedowns
 CASES = (
@@ -85,12 +85,18 @@ class PeerResults:
 def compute_moordyn(quick: bool = False) -> dict:
     """The MoorDyn comparisons: static (does MoorDyn stay at our equilibrium?), the six platform modes in free decay
     (frequency and damping ratio fitted to MoorDyn's run, started on our linear mode), and a sudden cable loss."""
+    with Steps("peers: MoorDyn", unit="run") as steps:
+        return _compute_moordyn(quick, steps)
+
+
+def _compute_moordyn(quick: bool, steps) -> dict:
     from ..failure import CableBreak, cable_slots, simulate_failure
     from ..peer_moordyn import fit_damped_mode, mode_state, run_moordyn
 
     static, modes, breaks = [], [], []
     for label, preset, changes, elements, quick_elements in MOORDYN_CASES:
         for n in quick_elements if quick else elements:
+            steps.done(f"{label}, {n} elements")
             cfg = _config(preset, {**changes, **NO_AIR}).replace(n_elements=n)
             eq = solve_equilibrium(cfg)
             run = run_moordyn(cfg, eq.state, STATIC_RUN_S, 0.1)
@@ -117,6 +123,7 @@ def compute_moordyn(quick: bool = False) -> dict:
                 i = PLATFORM_DOFS_INDEX[dof]
                 signal = (run["body_position_m"] if i < 3 else run["body_angles_rad"])[:, i % 3]
                 f_md, zeta_md, residual = fit_damped_mode(run["times_s"], signal, f_ours)
+                steps.done(f"{label}, {n} elements: {dof} decay")
                 modes.append(
                     {
                         "case": label,
@@ -188,6 +195,15 @@ def _config(preset, changes):
 
 
 def compute(quick: bool = False) -> PeerResults:
+    """The MoorPy comparisons: convergence to the catenary, the extrapolated difference, stiffness, frequencies."""
+    t0 = time.perf_counter()
+    elements = ELEMENTS[:4] if quick else ELEMENTS
+    cases = CASES[:1] + CASES[3:] if quick else CASES
+    with Steps("peers: MoorPy", total=len(cases) * (len(elements) + 1), unit="solve") as steps:
+        return _compute(quick, t0, elements, cases, steps)
+
+
+def _compute(quick, t0, elements, cases, steps) -> PeerResults:
     from ..peers import (
         moorpy_equilibrium,
         our_end_tensions,
@@ -195,9 +211,6 @@ def compute(quick: bool = False) -> PeerResults:
         rigid_body_frequencies_hz,
     )
 
-    t0 = time.perf_counter()
-    elements = ELEMENTS[:4] if quick else ELEMENTS
-    cases = CASES[:1] + CASES[3:] if quick else CASES
     conv, extra, stiff, freq = [], [], [], []
     for label, preset, changes in cases:
         cfg = _config(preset, changes)
@@ -206,6 +219,7 @@ def compute(quick: bool = False) -> PeerResults:
         for n in elements:
             eq = solve_equilibrium(cfg.replace(n_elements=n))
             peer = moorpy_equilibrium(cfg, n_segments=n, cm_guess_m=float(eq.cm_position_m[2]))
+            steps.done(f"{label}, {n} elements")
             reference = reference or peer
             platform_end, top = our_end_tensions(eq)
             # MoorPy's nodes at the same unstretched positions: tower top first, like ours
@@ -262,6 +276,7 @@ def compute(quick: bool = False) -> PeerResults:
         eq = solve_equilibrium(cfg_n)
         modes = modal_analysis(cfg_n, equilibrium=eq, damped=False)
         ours_k = platform_stiffness(modes)
+        steps.done(f"{label}: stiffness at {n} elements")
         peer = moorpy_equilibrium(cfg, n_segments=n, cm_guess_m=float(eq.cm_position_m[2]))
         theirs_k = peer["stiffness"]
         scale = np.max(np.abs(np.diag(theirs_k)))
