@@ -111,18 +111,18 @@ def test_item4_a_failure_run_warns_above_breaking_strength_and_records_its_run(c
     assert windy["mean"]["speed_m_s"] == 5.0 and settings["wind"]["mean"]["speed_m_s"] == 0.0
 
 
-def test_item5_a_scheduled_and_a_threshold_break_at_one_step_count_once():
-    from arecibo_casadi.failure import CableBreak, simulate_failure
-
-    run = simulate_failure(
-        upgraded(), duration_s=1.2, breaks=[CableBreak.parse("T3:aux:1@1")], cascade=True, threshold=0.5
-    )
-    broken = [e for e in run.events if "already broken" not in e["cause"]]
-    per_kind: dict = {}
-    for e in broken:
-        tower, kind, n = e["cable"].split(":")
-        per_kind[tower, kind] = per_kind.get((tower, kind), 0) + int(n)
-    assert all(n <= (4 if kind == "main" else 2) for (_, kind), n in per_kind.items()), run.events
+def test_item5_a_scheduled_and_a_threshold_break_at_one_step_count_once(capsys):
+    """The report's case: the cascade breaks T3's auxiliaries before the scheduled break of one of them at 1 s;
+    counted twice, the removal asked for 3 of the 2 there are (exit 2, naming a flag nobody gave)."""
+    argv = ["simulate", "--preset", "upgraded", "--break-cable", "T3:aux:1@1", "--cascade"]
+    assert cli.main(argv + ["--failure-threshold", "0.5", "--duration", "5", "--json"]) == 0
+    run = json.loads(capsys.readouterr().out)
+    broken: dict = {}
+    for e in run["events"]:
+        if "already broken" not in e["cause"]:
+            tower, kind, n = e["cable"].split(":")
+            broken[tower, kind] = broken.get((tower, kind), 0) + int(n)
+    assert all(n <= (4 if kind == "main" else 2) for (_, kind), n in broken.items()), run["events"]
 
 
 def test_item6_removing_every_cable_is_refused(capsys):
