@@ -119,10 +119,12 @@ def test_bad_sweep_input():
 
 
 def test_dask_local_cluster_gives_the_same_results(tmp_path):
+    """The cluster's dashboard on a free port (":0"): None takes LocalCluster's default 8787, and a dashboard already
+    there made this test fail (issue 24)."""
     distributed = pytest.importorskip("distributed")
     local = run_sweep(_cases(), workers=1, cache_dir=tmp_path / "local", progress=False)
     with distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=":0"
     ) as cluster:
         res = run_sweep(_cases(), scheduler=cluster.scheduler_address, cache_dir=tmp_path / "dask", progress=False)
     assert (res.error == "").all()
