@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from arecibo_casadi import cli, modal_analysis, original, solve_equilibrium, upgraded, upgraded_as_built
+from arecibo_casadi import cli, modal_analysis, original, solve_equilibrium, upgraded_as_built
 from arecibo_casadi.errors import ConfigError
 
 
