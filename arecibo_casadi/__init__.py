@@ -15,13 +15,22 @@ The names a user needs are here::
 The other solvers are imported when first used, so ``import arecibo_casadi`` stays light.
 """
 
-from .config import AeroConfig, AreciboConfig, CableConfig, NetworkConfig, PlatformConfig, TowerConfig
-from .equilibrium import Equilibrium, solve_equilibrium
-from .errors import AreciboError, ConfigError, ConvergenceError, IntegrationError
-from .model.wind import CALM, Ramp, SteadyWind, Turbulence, WindField
-from .presets import PRESETS, get_preset, original, plasma_rope, upgraded, upgraded_as_built
-from .settle import settle  # the functions: they shadow their modules' names, which a lazy name cannot
-from .simulate import Simulation, load_simulation, simulate
+from arecibo_casadi.config.fields import (
+    AeroConfig,
+    AreciboConfig,
+    CableConfig,
+    NetworkConfig,
+    PlatformConfig,
+    TowerConfig,
+)
+from arecibo_casadi.config.presets import PRESETS, get_preset, original, plasma_rope, upgraded, upgraded_as_built
+from arecibo_casadi.equilibrium import Equilibrium, solve_equilibrium
+from arecibo_casadi.errors import AreciboError, ConfigError, ConvergenceError, IntegrationError
+from arecibo_casadi.model.wind import CALM, Ramp, SteadyWind, Turbulence, WindField
+from arecibo_casadi.simulate import Simulation, load_simulation, simulate
+from arecibo_casadi.simulate.settle import (
+    settle,  # the functions: they shadow their modules' names, which a lazy name cannot
+)
 
 __version__ = "0.1.0"
 
@@ -32,9 +41,9 @@ _LAZY = {
     "optimise_attachment": ("optimise", "optimise_attachment"),
     "AttachmentProblem": ("optimise", "AttachmentProblem"),
     "run_sweep": ("sweep", "run_sweep"),
-    "simulate_failure": ("failure", "simulate_failure"),
-    "CableBreak": ("failure", "CableBreak"),
-    "load_config_file": ("configfile", "load_config_file"),
+    "simulate_failure": ("simulate.failure", "simulate_failure"),
+    "CableBreak": ("simulate.failure", "CableBreak"),
+    "load_config_file": ("config.files", "load_config_file"),
 }
 
 

@@ -22,9 +22,9 @@ import sys
 import threading
 from pathlib import Path
 
-from .config import AreciboConfig
-from .errors import AreciboError, ConfigError, ConvergenceError, IntegrationError
-from .presets import PRESETS, get_preset
+from arecibo_casadi.config.fields import AreciboConfig
+from arecibo_casadi.config.presets import PRESETS, get_preset
+from arecibo_casadi.errors import AreciboError, ConfigError, ConvergenceError, IntegrationError
 
 #: the exit codes of every subcommand (README and `arecibo --help` print this table)
 EXIT_CODES = {
@@ -158,7 +158,7 @@ def _base_config(args) -> AreciboConfig:
     path = getattr(args, "config", None)
     if path is None:
         return get_preset(preset or "original")
-    from .configfile import load_config_file
+    from arecibo_casadi.config.files import load_config_file
 
     full, file_preset, overrides = load_config_file(path)
     if full is not None:
@@ -207,7 +207,7 @@ def config_from_args(args: argparse.Namespace) -> AreciboConfig:
 
 
 def _wind(args):
-    from .model.wind import SteadyWind
+    from arecibo_casadi.model.wind import SteadyWind
 
     direction = args.wind_direction if args.wind_direction is not None else 0.0
     return SteadyWind(speed_m_s=args.wind_speed, direction_deg=direction)
@@ -226,7 +226,7 @@ def _no_wind(args) -> str | None:
 
 
 def _fixed_step(args) -> bool:
-    from .simulate.integrators import get_backend
+    from arecibo_casadi.simulate.integrators import get_backend
 
     return not get_backend(args.integrator).adaptive
 
@@ -265,7 +265,7 @@ def _refuse_ramp_start(args):
 
 
 def _refuse_max_order(args):
-    from .simulate.integrators import INTEGRATORS, get_backend
+    from arecibo_casadi.simulate.integrators import INTEGRATORS, get_backend
 
     highest = get_backend(args.integrator).max_order
     if highest is None:
@@ -328,7 +328,7 @@ def _refuse_removed_tiedowns(args):
     why = _refuse_tiedown_tension(args)
     if why:
         return why
-    from .geometry import derive
+    from arecibo_casadi.model.geometry import derive
 
     return None if derive(config_from_args(args)).tiedowns else "every tiedown is removed"
 
@@ -422,7 +422,7 @@ def emit(text: str = "") -> None:
 
 
 def emit_json(obj) -> None:
-    from .provenance import dumps
+    from arecibo_casadi.infra.provenance import dumps
 
     print(dumps(obj))
 
@@ -489,7 +489,7 @@ def _print_cable_table(groups: list[dict]) -> None:
 
 
 def cmd_equilibrium(args) -> int:
-    from .equilibrium import solve_equilibrium
+    from arecibo_casadi.equilibrium import solve_equilibrium
 
     config = config_from_args(args)
     eq = solve_equilibrium(config, _wind(args))
@@ -503,7 +503,7 @@ def cmd_equilibrium(args) -> int:
 
 def _estimate_run(args, config, wind) -> None:
     """The size check of a time run (plain or failure) before anything is built."""
-    from . import budget
+    from arecibo_casadi.infra import budget
 
     estimate = budget.simulation(
         config, args.duration, args.output_step, args.integrator, wind.turbulence is not None, wind.n_harmonics
@@ -512,7 +512,7 @@ def _estimate_run(args, config, wind) -> None:
 
 
 def _estimate(estimate, force: bool, hint: str) -> None:
-    from . import budget
+    from arecibo_casadi.infra import budget
 
     budget.check(estimate, force, hint)
     if estimate.time_s > 10:
@@ -520,8 +520,8 @@ def _estimate(estimate, force: bool, hint: str) -> None:
 
 
 def cmd_settle(args) -> int:
-    from . import budget
-    from .settle import check_times, settle
+    from arecibo_casadi.infra import budget
+    from arecibo_casadi.simulate.settle import check_times, settle
 
     config = config_from_args(args)
     check_times(args.duration, args.output_step)  # before the estimate, which would print first
@@ -583,9 +583,9 @@ def _print_mode_table(table) -> None:
 
 
 def cmd_modal(args) -> int:
-    from . import budget
-    from .modal import modal_analysis
-    from .outputs import ensure_writable_dir
+    from arecibo_casadi.infra import budget
+    from arecibo_casadi.modal import modal_analysis
+    from arecibo_casadi.report.folders import ensure_writable_dir
 
     if args.modes < 1:
         raise ConfigError("--modes", args.modes, "an integer >= 1")
@@ -597,8 +597,8 @@ def cmd_modal(args) -> int:
     modal = modal_analysis(config, _wind(args), damped=not args.undamped, progress=estimate.time_s > 10)
     table = modal.table.head(args.modes)
     if out is not None:
-        from .outputs import file_done
-        from .plotting import plot_mode_shapes
+        from arecibo_casadi.report.folders import file_done
+        from arecibo_casadi.report.plotting import plot_mode_shapes
 
         out, fallback = _save_or_fallback(
             out,
@@ -622,14 +622,14 @@ def cmd_modal(args) -> int:
 
 
 def _save_or_fallback(folder, what: str, save) -> tuple[Path, bool]:
-    """Run ``save(folder)`` inside a :class:`~arecibo_casadi.outputs.RunFolder` (stale files of an earlier run
+    """Run ``save(folder)`` inside a :class:`~arecibo_casadi.report.folders.RunFolder` (stale files of an earlier run
     removed, what was written printed on stderr, a Ctrl-C naming the complete files); if the folder fails after
     all, save into a fresh temporary folder and say so.
 
     Returns (the folder the results are in, whether it is the fallback): a finished run is never lost.
     """
-    from .interrupt import set_phase
-    from .outputs import RunFolder, fallback_dir
+    from arecibo_casadi.infra.interrupt import set_phase
+    from arecibo_casadi.report.folders import RunFolder, fallback_dir
 
     set_phase(f"writing {folder}")
     try:
@@ -649,7 +649,7 @@ def _save_or_fallback(folder, what: str, save) -> tuple[Path, bool]:
 
 def wind_field_from_args(args):
     """The wind of a time-domain run: mean, ramp (thesis: 0.1 s to 1.1 s) and optional turbulence."""
-    from .model.wind import Ramp, Turbulence, WindField
+    from arecibo_casadi.model.wind import Ramp, Turbulence, WindField
 
     mean = _wind(args)
     ramp = None
@@ -695,10 +695,17 @@ def _failure_run(args) -> bool:
 
 
 def cmd_failure(args) -> int:
-    """``arecibo simulate`` with --break-cable or --cascade: a failure run (:mod:`arecibo_casadi.failure`)."""
-    from .failure import COLLAPSE_DROP_M, RUPTURE_S, CableBreak, SocketSlip, parse_threshold, simulate_failure
-    from .model.wind import WindField
-    from .outputs import ensure_writable_dir
+    """``arecibo simulate`` with --break-cable or --cascade: a failure run (:mod:`arecibo_casadi.simulate.failure`)."""
+    from arecibo_casadi.model.wind import WindField
+    from arecibo_casadi.report.folders import ensure_writable_dir
+    from arecibo_casadi.simulate.failure import (
+        COLLAPSE_DROP_M,
+        RUPTURE_S,
+        CableBreak,
+        SocketSlip,
+        parse_threshold,
+        simulate_failure,
+    )
 
     config = config_from_args(args)
     breaks = [CableBreak.parse(text) for text in (args.break_cable or [])]
@@ -731,8 +738,8 @@ def cmd_failure(args) -> int:
     if out is not None:
 
         def write(d):
-            from .outputs import file_done
-            from .provenance import dumps
+            from arecibo_casadi.infra.provenance import dumps
+            from arecibo_casadi.report.folders import file_done
 
             run.frame.to_csv(d / "timeseries.csv", index=False)
             file_done(d / "timeseries.csv")
@@ -765,7 +772,7 @@ def cmd_failure(args) -> int:
                 f"{g.utilisation_peak_time_s:>8.2f} {g.dynamic_amplification:>8.3f}"
             )
         shown = set(run.groups.cable) if len(run.groups) else set()
-        from .loads import group_index
+        from arecibo_casadi.model.loads import group_index
 
         for g in group_index(config):
             if g["kind"] != "tiedown" and g["cable"] not in shown:
@@ -780,8 +787,8 @@ def cmd_failure(args) -> int:
 
 
 def cmd_simulate(args) -> int:
-    from .outputs import ensure_writable_dir
-    from .simulate import simulate
+    from arecibo_casadi.report.folders import ensure_writable_dir
+    from arecibo_casadi.simulate import simulate
 
     if _failure_run(args):
         return cmd_failure(args)
@@ -835,7 +842,7 @@ def _directions(text: str) -> tuple[float, ...]:
 
 
 def cmd_optimise(args) -> int:
-    from .optimise import AttachmentProblem, optimise_attachment
+    from arecibo_casadi.optimise import AttachmentProblem, optimise_attachment
 
     config = config_from_args(args)
     problem = AttachmentProblem(
@@ -900,7 +907,7 @@ def _without_sweep_options(argv: list[str]) -> list[str]:
 
 
 def cmd_study(args) -> int:
-    from .studies import ALL, STUDIES, SWEEP_STUDIES, run_study
+    from arecibo_casadi.studies import ALL, STUDIES, SWEEP_STUDIES, run_study
 
     if args.name == "status":
         return _study_status(args.rest)
@@ -948,9 +955,9 @@ class _Parser(argparse.ArgumentParser):
 
 def _study_status(rest: list[str]) -> int:
     """`arecibo study status [--out DIR]`: which reports in DIR (default docs/results) the current code made."""
-    from .outputs import study_status
-    from .provenance import code_fingerprint
-    from .studies import COMMITTED_OUT, STUDIES
+    from arecibo_casadi.infra.provenance import code_fingerprint
+    from arecibo_casadi.report.folders import study_status
+    from arecibo_casadi.studies import COMMITTED_OUT, STUDIES
 
     ap = _Parser(prog="arecibo study status", description=_study_status.__doc__)
     ap.add_argument("--out", type=Path, default=COMMITTED_OUT, metavar="DIR", help="report folder")
@@ -975,7 +982,7 @@ def _study_status(rest: list[str]) -> int:
 
 def cmd_config(args) -> int:
     """``arecibo config show``: the fully resolved configuration, every field (units in the names)."""
-    from .configfile import to_toml
+    from arecibo_casadi.config.files import to_toml
 
     config = config_from_args(args)
     if args.format == "json":
@@ -989,8 +996,8 @@ def cmd_sweep(args) -> int:
     """``arecibo sweep CASES.csv --out results.parquet``: a case table run by the sweep engine."""
     import pandas as pd
 
-    from .outputs import ensure_writable_dir
-    from .sweep import preset_where_missing, run_sweep
+    from arecibo_casadi.report.folders import ensure_writable_dir
+    from arecibo_casadi.sweep import preset_where_missing, run_sweep
 
     cases_path = Path(args.cases)
     if not cases_path.is_file():
@@ -1027,8 +1034,8 @@ def cmd_sweep(args) -> int:
 def cmd_cache(args) -> int:
     """``arecibo cache list|clear [--store cases|functions|compiled|all]``: the sweeps' cases, the built Functions
     and the compiled libraries (radau5-adaptive kernels, RK4 steps, Radau stage functions)."""
-    from . import fncache
-    from .sweep import default_cache_dir, is_store, stored_cases
+    from arecibo_casadi.infra import fncache
+    from arecibo_casadi.sweep import default_cache_dir, is_store, stored_cases
 
     if args.limit < 0:
         raise ConfigError("--limit", args.limit, "an integer >= 0 (0: every entry)")
@@ -1047,7 +1054,7 @@ def cmd_cache(args) -> int:
         bound = f" (bounded to {fncache.max_bytes() / 1024**2:g} MiB: the least recently used go first)"
         stores.append(("built Function set(s)", fncache.cache_dir(), fncache.entries(), bound))
     if args.store in ("compiled", "all"):
-        from .jit import compiled_root
+        from arecibo_casadi.infra.jit import compiled_root
 
         root = compiled_root()
         libs = sorted([*root.glob("radau5-*.so"), *root.glob("fn-*.so")]) if root.is_dir() else []
@@ -1083,7 +1090,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=_epilog(),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    from . import __version__
+    from arecibo_casadi import __version__
 
     parser.add_argument("--version", action="version", version=f"arecibo_casadi {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -1116,7 +1123,7 @@ def build_parser() -> argparse.ArgumentParser:
     p_mo.add_argument("--force", action="store_true", help="run even above the size limits")
     p_mo.set_defaults(func=cmd_modal)
 
-    from .simulate.integrators import INTEGRATORS
+    from arecibo_casadi.simulate.integrators import INTEGRATORS
 
     p_si = add("simulate", help="time-domain wind run (chapter 6): indicators, time series, figures")
     add_config_arguments(p_si)
@@ -1277,7 +1284,14 @@ def _quiet_stdout() -> None:
 def main(argv: list[str] | None = None) -> int:
     """Run the ``arecibo`` command; returns its exit code (:data:`EXIT_CODES`)."""
     # not from .sweep: it imports pandas (0.3 s)
-    from .interrupt import Interrupted, SweepInterrupted, WriteInterrupted, pending, recording_handler, reset
+    from arecibo_casadi.infra.interrupt import (
+        Interrupted,
+        SweepInterrupted,
+        WriteInterrupted,
+        pending,
+        recording_handler,
+        reset,
+    )
 
     parser = build_parser()
     reset()
@@ -1329,7 +1343,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _interrupted() -> int:
-    from .interrupt import phase
+    from arecibo_casadi.infra.interrupt import phase
 
     where = phase()
     print("arecibo: interrupted" + (f" during {where}" if where else ""), file=sys.stderr)

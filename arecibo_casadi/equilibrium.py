@@ -25,14 +25,14 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from .config import AreciboConfig
-from .errors import ConfigError, ConvergenceError
-from .geometry import RIGID_K_EFF_N_PER_M, TOWER_ANGLES_RAD, derive
-from .model.assemble import Structure, System, build_system, structure_of
-from .model.kinematics import rotation_matrix
-from .model.parameters import parameter_vector
-from .model.wind import CALM, SteadyWind
-from .provenance import provenance
+from arecibo_casadi.config.fields import AreciboConfig
+from arecibo_casadi.errors import ConfigError, ConvergenceError
+from arecibo_casadi.infra.provenance import provenance
+from arecibo_casadi.model.assemble import Structure, System, build_system, structure_of
+from arecibo_casadi.model.geometry import RIGID_K_EFF_N_PER_M, TOWER_ANGLES_RAD, derive
+from arecibo_casadi.model.kinematics import rotation_matrix
+from arecibo_casadi.model.parameters import parameter_vector
+from arecibo_casadi.model.wind import CALM, SteadyWind
 
 #: default tolerance on the scaled residual (max norm): forces in units of the platform weight
 DEFAULT_TOL = 1e-10
@@ -99,21 +99,21 @@ class Equilibrium:
         A chain's real cables share its force at equal strain (each carries its area share); a tiedown group's
         cables share equally, at the platform end (the top, which also carries the cable's weight).
         """
-        from .loads import cable_groups
+        from arecibo_casadi.model.loads import cable_groups
 
         return cable_groups(self.config, self.tower_top_tension_n, self.tiedown_tension_n)
 
     @property
     def max_utilisation(self) -> dict:
         """The most utilised cable group: ``{"cable": "T3:main", "utilisation": ...}``."""
-        from .loads import most_utilised
+        from arecibo_casadi.model.loads import most_utilised
 
         return most_utilised(self.cables)
 
     @property
     def tension_per_cable_n(self) -> np.ndarray:
         """Force at the tower top carried by one real cable of each chain (mains where it has them), N."""
-        from .loads import chain_shares
+        from arecibo_casadi.model.loads import chain_shares
 
         return self.tower_top_tension_n * chain_shares(self.config)[0]
 
@@ -125,7 +125,7 @@ class Equilibrium:
     @property
     def utilisation(self) -> np.ndarray:
         """Per-real-cable force at each chain's tower top over its breaking strength (1 = at breaking)."""
-        from .loads import chain_shares
+        from arecibo_casadi.model.loads import chain_shares
 
         shares, strengths = chain_shares(self.config)
         return self.tower_top_tension_n * shares / strengths
@@ -150,14 +150,14 @@ class Equilibrium:
 
     def plot(self):
         """Plan and elevation of the chains, tiedowns and platform, cables coloured by utilisation (a Figure)."""
-        from .plotting import plot_network
+        from arecibo_casadi.report.plotting import plot_network
 
         return plot_network(self)
 
     @property
     def warnings(self) -> list[str]:
         """Physically absurd but valid results (cable over its breaking strength, slack, below the dish)."""
-        from .checks import equilibrium_warnings
+        from arecibo_casadi.report.checks import equilibrium_warnings
 
         return equilibrium_warnings(self)
 
@@ -459,7 +459,7 @@ def prolong(coarse: Equilibrium, n_elements: int) -> np.ndarray:
 
 def _anchor_parameters(config: AreciboConfig) -> tuple[AreciboConfig, np.ndarray]:
     """The nominal configuration with ``config``'s structure: the start of a continuation."""
-    from .presets import original
+    from arecibo_casadi.config.presets import original
 
     counts = {}
     if config.network.layout == "as_built" or config.network.removed:  # the counts set the chains, so the graph

@@ -40,16 +40,16 @@ import numpy as np
 import pandas as pd
 import scipy.linalg
 
-from .config import AreciboConfig
-from .equilibrium import Equilibrium, equilibrium_parameters, solve_equilibrium
-from .errors import ConfigError
-from .geometry import TOWER_ANGLES_RAD, derive
-from .model import kinematics
-from .model.assemble import Structure, build_system, structure_of
-from .model.parameters import symbol
-from .model.state import StateLayout
-from .model.wind import CALM, SteadyWind
-from .provenance import provenance
+from arecibo_casadi.config.fields import AreciboConfig
+from arecibo_casadi.equilibrium import Equilibrium, equilibrium_parameters, solve_equilibrium
+from arecibo_casadi.errors import ConfigError
+from arecibo_casadi.infra.provenance import provenance
+from arecibo_casadi.model import kinematics
+from arecibo_casadi.model.assemble import Structure, build_system, structure_of
+from arecibo_casadi.model.geometry import TOWER_ANGLES_RAD, derive
+from arecibo_casadi.model.parameters import symbol
+from arecibo_casadi.model.state import StateLayout
+from arecibo_casadi.model.wind import CALM, SteadyWind
 
 #: relative frequency gap below which two modes count as one degenerate (symmetric) pair
 DEGENERACY_RTOL = 1e-6
@@ -176,7 +176,7 @@ class ModalAnalysis:
     def plot(self, modes=0, amplitude_m: float = 8.0):
         """Plan and elevation of mode(s) ``modes`` (0-based, an int or a list) as a matplotlib Figure, with a legend;
         the largest motion is scaled to ``amplitude_m`` (m), as each title states."""
-        from .plotting import mode_shape_figure
+        from arecibo_casadi.report.plotting import mode_shape_figure
 
         return mode_shape_figure(self, self._mode_indices(modes), amplitude_m)
 
@@ -358,7 +358,7 @@ def modal_analysis(
     damping and aerodynamic damping), leaving the undamped modes of M and K.
     ``progress`` prints each stage and its elapsed time on stderr (for long runs).
     """
-    from .equilibrium import check_inputs
+    from arecibo_casadi.equilibrium import check_inputs
 
     check_inputs(config, wind)
     t0 = time.perf_counter()

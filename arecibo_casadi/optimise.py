@@ -34,14 +34,14 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from .config import AreciboConfig
-from .equilibrium import solve_equilibrium
-from .errors import ConfigError, ConvergenceError
-from .loads import chain_shares
-from .model import kinematics
-from .model.assemble import Structure, build_system, structure_of
-from .model.parameters import parameter_vector
-from .model.wind import SteadyWind
+from arecibo_casadi.config.fields import AreciboConfig
+from arecibo_casadi.equilibrium import solve_equilibrium
+from arecibo_casadi.errors import ConfigError, ConvergenceError
+from arecibo_casadi.model import kinematics
+from arecibo_casadi.model.assemble import Structure, build_system, structure_of
+from arecibo_casadi.model.loads import chain_shares
+from arecibo_casadi.model.parameters import parameter_vector
+from arecibo_casadi.model.wind import SteadyWind
 
 #: section 6.7.1: permissible tower-top deflection, 2 in
 TOWER_DEFLECTION_LIMIT_M = 0.0508
@@ -115,7 +115,7 @@ class AttachmentOptimum:
     def summary(self) -> dict:
         from dataclasses import asdict
 
-        from .provenance import provenance
+        from arecibo_casadi.infra.provenance import provenance
 
         return {
             "attach_radius_m": self.attach_radius_m,
@@ -375,7 +375,7 @@ def objective_gradient(config: AreciboConfig, problem: AttachmentProblem, radius
     Used to check the derivatives against a finite difference of :func:`evaluate`.
     For the worst case, the derivative of the active direction's term.
     """
-    from .equilibrium import _rootfinder, effective_tolerance
+    from arecibo_casadi.equilibrium import _rootfinder, effective_tolerance
 
     if references is None:
         references = reference_values(config, problem)

@@ -57,9 +57,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .errors import ConfigError
-from .interrupt import SweepInterrupted  # defined there, where the CLI catches it without importing pandas
-from .outputs import peak_rss_mb
+from arecibo_casadi.errors import ConfigError
+from arecibo_casadi.infra.interrupt import (
+    SweepInterrupted,  # defined there, where the CLI catches it without importing pandas
+)
+from arecibo_casadi.report.folders import peak_rss_mb
 
 RUN_COLUMNS = {
     "preset": "original",
@@ -171,7 +173,7 @@ def case_spec(row: dict) -> dict:
 
 
 def _preset(name: str):
-    from .presets import get_preset
+    from arecibo_casadi.config.presets import get_preset
 
     return get_preset(name)
 
@@ -189,11 +191,11 @@ def case_key(spec: dict) -> str:
     """sha256 of the case: run settings, the full resolved configuration, the code and the library versions.
 
     Hashing the resolved configuration (every number, not just the preset's name) means that a change to a
-    preset's values makes new keys; hashing the package's source (:func:`~arecibo_casadi.provenance.code_fingerprint`)
+    preset's values makes new keys; hashing the package's source (:func:`~.provenance.code_fingerprint`)
     and the versions of CasADi, numpy, scipy and pandas means that a stored result is never handed back to code
     that did not compute it.
     """
-    from .provenance import code_fingerprint, library_versions
+    from arecibo_casadi.infra.provenance import code_fingerprint, library_versions
 
     try:
         config = json.loads(_config(spec).to_json())
@@ -207,7 +209,7 @@ def case_key(spec: dict) -> str:
 
 
 def _config(spec: dict):
-    from .presets import get_preset
+    from arecibo_casadi.config.presets import get_preset
 
     cfg = get_preset(spec["preset"])
     overrides = dict(spec["overrides"])
@@ -238,7 +240,7 @@ def config_columns() -> list[str]:
     """Every configuration field a case table may set (dotted names)."""
     import dataclasses
 
-    from .presets import original
+    from arecibo_casadi.config.presets import original
 
     cfg = original()
     names = sorted(TOP_LEVEL_CONFIG)
@@ -314,11 +316,11 @@ def _given(row: dict, column: str) -> bool:
 def _check_run(spec: dict, row: dict | None = None) -> None:
     """The run columns a case's simulation would refuse, or in which a value would do nothing, refused before any
     case runs (the same rules as the command line's flags), and a case above the size limits
-    (:mod:`~arecibo_casadi.budget`)."""
-    from . import budget
-    from .model.wind import SteadyWind, Turbulence
-    from .simulate import _n_outputs
-    from .simulate.integrators import SolverOptions, get_backend
+    (:mod:`~arecibo_casadi.infra.budget`)."""
+    from arecibo_casadi.infra import budget
+    from arecibo_casadi.model.wind import SteadyWind, Turbulence
+    from arecibo_casadi.simulate import _n_outputs
+    from arecibo_casadi.simulate.integrators import SolverOptions, get_backend
 
     row = row if row is not None else {}
     for col in NUMBER_COLUMNS:
@@ -449,10 +451,10 @@ def run_case(row: dict) -> dict:
     spec = case_spec(row)
     out: dict = {"key": case_key(spec), "error": ""}
     try:
-        from .equilibrium import solve_equilibrium
-        from .loads import chain_shares
-        from .model.wind import Ramp, SteadyWind, Turbulence, WindField
-        from .simulate import simulate
+        from arecibo_casadi.equilibrium import solve_equilibrium
+        from arecibo_casadi.model.loads import chain_shares
+        from arecibo_casadi.model.wind import Ramp, SteadyWind, Turbulence, WindField
+        from arecibo_casadi.simulate import simulate
 
         cfg = _config(spec)
         share = float(chain_shares(cfg)[0][0])
@@ -562,7 +564,7 @@ def run_sweep(
         _check_scheduler_address(scheduler)
     validate_cases(cases)
     cache = Path(cache_dir) if cache_dir is not None else default_cache_dir()
-    from .outputs import ensure_writable_dir
+    from arecibo_casadi.report.folders import ensure_writable_dir
 
     ensure_writable_dir("cache_dir", cache)
     (cache / STORE_MARKER).touch()

@@ -23,9 +23,9 @@ import pandas as pd
 
 from arecibo_casadi import original, solve_equilibrium
 from arecibo_casadi.model.assemble import system_for
-from arecibo_casadi.outputs import write_report
-from arecibo_casadi.report import markdown_table
-from arecibo_casadi.settle import settle
+from arecibo_casadi.report.folders import write_report
+from arecibo_casadi.report.tables import markdown_table
+from arecibo_casadi.simulate.settle import settle
 
 ROOT = Path(__file__).resolve().parents[1]
 #: the goal: the rootfinder this many times faster than the settle it replaces

@@ -14,10 +14,10 @@ import argparse
 import statistics
 import time
 
+from arecibo_casadi.config.presets import get_preset
 from arecibo_casadi.equilibrium import solve_equilibrium
 from arecibo_casadi.model.assemble import system_for
 from arecibo_casadi.model.wind import Ramp, SteadyWind, WindField
-from arecibo_casadi.presets import get_preset
 from arecibo_casadi.simulate import simulate
 
 

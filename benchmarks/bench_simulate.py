@@ -37,8 +37,8 @@ import pandas as pd
 
 from arecibo_casadi import SteadyWind, original, solve_equilibrium
 from arecibo_casadi.errors import IntegrationError
-from arecibo_casadi.outputs import write_report
-from arecibo_casadi.report import markdown_table
+from arecibo_casadi.report.folders import write_report
+from arecibo_casadi.report.tables import markdown_table
 from arecibo_casadi.simulate import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -91,7 +91,7 @@ GOAL_CANDIDATE = "radau5-adaptive jit=True"
 _PEAK_RSS = """
 import json, sys
 from arecibo_casadi import SteadyWind, original, simulate
-from arecibo_casadi.outputs import peak_rss_mb
+from arecibo_casadi.report.folders import peak_rss_mb
 cfg = original().replace(n_elements=int(sys.argv[1]))
 before = peak_rss_mb()
 sim = simulate(cfg, SteadyWind(speed_m_s=10.0), 70.0, integrator=sys.argv[2], jit=sys.argv[3] == "1")
@@ -343,7 +343,7 @@ def compiled_rhs_us(config, eq) -> float:
     casadi.external too, so here -fno-semantic-interposition lets the compiler call them directly instead."""
     import casadi as ca
 
-    from arecibo_casadi.jit import compiled_function
+    from arecibo_casadi.infra.jit import compiled_function
     from arecibo_casadi.model.assemble import structure_of
     from arecibo_casadi.model.parameters import parameter_vector
     from arecibo_casadi.model.wind import Ramp, WindField

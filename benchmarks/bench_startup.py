@@ -5,7 +5,7 @@ Each round runs, interleaved (so the machine's load falls on all of them alike),
 - ``python -c pass``: the interpreter alone;
 - ``python -c "import casadi"``: the floor any CasADi command pays;
 - ``arecibo equilibrium`` with a fresh, empty function cache (every graph built);
-- ``arecibo equilibrium`` with a warm function cache (graphs read back, :mod:`arecibo_casadi.fncache`);
+- ``arecibo equilibrium`` with a warm function cache (graphs read back, :mod:`arecibo_casadi.infra.fncache`);
 - ``arecibo equilibrium`` with the cache off (``ARECIBO_FUNCTION_CACHE=off``).
 
 It prints the median and the fastest wall time of each over the rounds, and each one's ratio to the warm run.
@@ -28,7 +28,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from arecibo_casadi.outputs import write_report
+from arecibo_casadi.report.folders import write_report
 
 
 def _time(cmd: list[str], env: dict) -> float:

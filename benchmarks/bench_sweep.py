@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from arecibo_casadi.outputs import write_report
+from arecibo_casadi.report.folders import write_report
 from arecibo_casadi.studies.chapter6 import (
     TURBULENCE_HARMONICS,
     cases_turbulence,

@@ -18,11 +18,11 @@ from pathlib import Path
 import numpy as np
 
 from arecibo_casadi import original, solve_equilibrium
+from arecibo_casadi.infra.provenance import code_fingerprint
 from arecibo_casadi.modal import modal_analysis
-from arecibo_casadi.outputs import write_report
-from arecibo_casadi.provenance import code_fingerprint
-from arecibo_casadi.report import markdown_table
-from arecibo_casadi.settle import settle
+from arecibo_casadi.report.folders import write_report
+from arecibo_casadi.report.tables import markdown_table
+from arecibo_casadi.simulate.settle import settle
 
 WINDOW_S = 100.0
 

@@ -239,7 +239,7 @@ def test_exit_7_study_with_failed_cases_and_keep_going(tmp_path, monkeypatch, ca
 
 
 def test_exit_130_interrupt_mapping(monkeypatch, capsys):
-    from arecibo_casadi.interrupt import Interrupted
+    from arecibo_casadi.infra.interrupt import Interrupted
     from arecibo_casadi.sweep import SweepInterrupted
 
     for exc, needle in (
@@ -312,7 +312,7 @@ def test_warning_cable_above_breaking_strength(capsys):
 
 def test_warnings_slack_element_and_platform_below_the_dish():
     from arecibo_casadi import original, solve_equilibrium
-    from arecibo_casadi.checks import dish_surface_z_m, equilibrium_warnings
+    from arecibo_casadi.report.checks import dish_surface_z_m, equilibrium_warnings
 
     eq = solve_equilibrium(original())
     assert equilibrium_warnings(eq) == []
@@ -396,7 +396,7 @@ def test_two_studies_cannot_write_into_one_folder_at_once(tmp_path):
     import os
 
     from arecibo_casadi.errors import ConfigError
-    from arecibo_casadi.outputs import ReportFolder
+    from arecibo_casadi.report.folders import ReportFolder
 
     lock = tmp_path / ReportFolder.LOCK
     lock.write_text("1 peers\n")  # process 1 is alive on every Linux machine
@@ -418,7 +418,7 @@ def test_a_script_report_takes_the_folder_lock_and_shows_in_the_status(tmp_path,
     """The scripts under studies/ and benchmarks/ write through outputs.write_report: refused (one line, exit 2,
     nothing run) while another writer holds the folder; afterwards a manifest that `arecibo study status` lists
     as fresh, and a stamped report."""
-    from arecibo_casadi.outputs import ReportFolder, study_status, write_report
+    from arecibo_casadi.report.folders import ReportFolder, study_status, write_report
 
     ran = []
 

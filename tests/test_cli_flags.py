@@ -21,9 +21,9 @@ from arecibo_casadi import cli
 
 ENTRY_POINTS = {
     "equilibrium": ("arecibo_casadi.equilibrium", "solve_equilibrium"),
-    "settle": ("arecibo_casadi.settle", "settle"),
+    "settle": ("arecibo_casadi.simulate.settle", "settle"),
     "modal": ("arecibo_casadi.modal", "modal_analysis"),
-    "simulate": ("arecibo_casadi.simulate", "simulate", "arecibo_casadi.failure", "simulate_failure"),
+    "simulate": ("arecibo_casadi.simulate", "simulate", "arecibo_casadi.simulate.failure", "simulate_failure"),
     "optimise": ("arecibo_casadi.optimise", "optimise_attachment"),
 }
 BASE = {

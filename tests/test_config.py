@@ -60,7 +60,7 @@ def test_cli_bad_input_exits_2_and_names_field(capsys):
 
 
 def test_inertia_scales_with_mass_and_override_is_kept():
-    from arecibo_casadi.geometry import derive
+    from arecibo_casadi.model.geometry import derive
 
     base = derive(original()).platform_inertia_kg_m2
     heavy = derive(original().replace(**{"platform.mass_kg": 1_100_000.0})).platform_inertia_kg_m2

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from arecibo_casadi import ConvergenceError, SteadyWind, original, solve_equilibrium, upgraded
-from arecibo_casadi.geometry import derive
+from arecibo_casadi.model.geometry import derive
 
 
 def _numpy_balances(eq):
@@ -129,7 +129,7 @@ def test_refining_the_cables_converges(model, ratio):
 
 def test_rootfinder_agrees_with_the_settle_run(eq_original):
     """Independent path: release from figure 3.2 and integrate with added damping that vanishes at rest."""
-    from arecibo_casadi.settle import settle
+    from arecibo_casadi.simulate.settle import settle
 
     res = settle(original(), duration_s=300.0, extra_damping_per_s=0.5)
     assert np.linalg.norm(res.final_cm_m - eq_original.cm_position_m) < 1e-3

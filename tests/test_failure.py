@@ -7,7 +7,11 @@ import pytest
 
 from arecibo_casadi import cli, original, solve_equilibrium, upgraded
 from arecibo_casadi.errors import ConfigError
-from arecibo_casadi.failure import (
+from arecibo_casadi.model.assemble import system_for
+from arecibo_casadi.model.parameters import parameter_vector
+from arecibo_casadi.model.wind import SteadyWind, WindField
+from arecibo_casadi.simulate import simulate
+from arecibo_casadi.simulate.failure import (
     CableBreak,
     SocketSlip,
     _parameter_columns,
@@ -15,10 +19,6 @@ from arecibo_casadi.failure import (
     parse_threshold,
     simulate_failure,
 )
-from arecibo_casadi.model.assemble import system_for
-from arecibo_casadi.model.parameters import parameter_vector
-from arecibo_casadi.model.wind import SteadyWind, WindField
-from arecibo_casadi.simulate import simulate
 from arecibo_casadi.simulate.problem import NEVER_S, ProblemShape
 
 
@@ -93,7 +93,7 @@ def test_a_damped_post_failure_run_ends_at_the_post_failure_equilibrium():
 def test_a_damped_socket_slip_ends_at_the_longer_cables_equilibrium():
     """An as-built auxiliary pulls 0.3 m out of its socket over 2 s: with damping that vanishes at rest the run
     ends where the rootfinder puts the network with that cable 0.3 m longer."""
-    from arecibo_casadi.presets import upgraded_as_built
+    from arecibo_casadi.config.presets import upgraded_as_built
 
     cfg = upgraded_as_built().replace(**{"network.tiedowns": "none"})
     run = simulate_failure(
@@ -113,7 +113,7 @@ def test_a_damped_socket_slip_ends_at_the_longer_cables_equilibrium():
 
 
 def _length(cfg, name):
-    from arecibo_casadi.geometry import cable_chains
+    from arecibo_casadi.model.geometry import cable_chains
 
     return {c.name: c.unstretched_length_m for c in cable_chains(cfg)}[name]
 

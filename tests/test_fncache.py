@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from arecibo_casadi import fncache, original
+from arecibo_casadi import original
+from arecibo_casadi.infra import fncache
 from arecibo_casadi.model import assemble
 from arecibo_casadi.model.assemble import SYSTEM_FUNCTIONS, _build_system, structure_of
 

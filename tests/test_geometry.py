@@ -5,8 +5,8 @@ import math
 import pytest
 
 from arecibo_casadi import original
-from arecibo_casadi.config import TABLE_4_1
-from arecibo_casadi.geometry import (
+from arecibo_casadi.config.fields import TABLE_4_1
+from arecibo_casadi.model.geometry import (
     backstay_area_m2,
     backstay_stiffness,
     derive,

@@ -14,7 +14,7 @@ import pytest
 
 from arecibo_casadi import SteadyWind, original, simulate, solve_equilibrium
 from arecibo_casadi.errors import IntegrationError
-from arecibo_casadi.jit import compiler
+from arecibo_casadi.infra.jit import compiler
 from arecibo_casadi.simulate.integrators import (
     INTEGRATORS,
     Backend,

@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from arecibo_casadi import SteadyWind, original, solve_equilibrium
-from arecibo_casadi.geometry import derive
 from arecibo_casadi.modal import linearisation_function, modal_analysis
 from arecibo_casadi.model.assemble import build_system, structure_of
+from arecibo_casadi.model.geometry import derive
 from arecibo_casadi.model.parameters import parameter_vector
-from arecibo_casadi.settle import _chunk_integrator
+from arecibo_casadi.simulate.settle import _chunk_integrator
 
 
 @pytest.fixture(scope="module")

@@ -96,7 +96,7 @@ def test_derivative_with_respect_to_a_parameter_matches_finite_difference():
 
 def test_graph_masses_match_the_derived_numbers(eq_original):
     """The symbolic node and platform masses equal geometry.derive's numbers (two separate computations)."""
-    from arecibo_casadi.geometry import derive
+    from arecibo_casadi.model.geometry import derive
 
     cfg = original()
     out = system_for(cfg).outputs(eq_original.state, np.zeros(3), parameter_vector(cfg))

@@ -17,14 +17,14 @@ pytest.importorskip("moordyn")
 
 from arecibo_casadi import modal_analysis, original, solve_equilibrium, upgraded_as_built  # noqa: E402
 from arecibo_casadi.errors import ConfigError  # noqa: E402
-from arecibo_casadi.failure import CableBreak, cable_slots, simulate_failure  # noqa: E402
-from arecibo_casadi.geometry import derive  # noqa: E402
-from arecibo_casadi.peer_moordyn import (  # noqa: E402
+from arecibo_casadi.model.geometry import derive  # noqa: E402
+from arecibo_casadi.peers.moordyn import (  # noqa: E402
     fit_damped_mode,
     mode_state,
     moordyn_input,
     run_moordyn,
 )
+from arecibo_casadi.simulate.failure import CableBreak, cable_slots, simulate_failure  # noqa: E402
 
 PEER = {"towers.k_eff_n_per_m": math.inf, "aero.air_density_kg_m3": 0.0}
 ORIGINAL = original().replace(**PEER)

@@ -19,13 +19,13 @@ import numpy as np
 import pytest
 
 from arecibo_casadi import cli
+from arecibo_casadi.config.presets import get_preset, original, upgraded, upgraded_as_built
 from arecibo_casadi.equilibrium import locked_tiedown_lengths, solve_equilibrium
-from arecibo_casadi.geometry import cable_chains, derive
 from arecibo_casadi.model.assemble import Structure, build_system, structure_of
+from arecibo_casadi.model.geometry import cable_chains, derive
 from arecibo_casadi.model.kinematics import rotation_matrix
 from arecibo_casadi.model.parameters import parameter_vector
 from arecibo_casadi.model.wind import SteadyWind
-from arecibo_casadi.presets import get_preset, original, upgraded, upgraded_as_built
 
 sys.path.insert(0, str(Path(__file__).parent))
 import regression_table  # noqa: E402
@@ -329,7 +329,7 @@ def test_backstay_expansion_shift_equals_the_exact_tower_and_backstay_balance():
     backstay bar in its exact geometry (solved by brentq): k_t s + T(s) (L cos(theta) + s) / l(s) = 0."""
     from scipy.optimize import brentq
 
-    from arecibo_casadi.geometry import backstay_area_m2, thermal_tower_shifts, tower_stiffness
+    from arecibo_casadi.model.geometry import backstay_area_m2, thermal_tower_shifts, tower_stiffness
 
     cfg = original().replace(**{"network.temperature_change_k": 10.0, "network.backstay_expansion": True})
     shifts, _ = thermal_tower_shifts(cfg)

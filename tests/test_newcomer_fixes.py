@@ -26,7 +26,7 @@ def test_item1_ctrl_c_during_post_processing_is_exit_130_not_a_traceback(monkeyp
     command still ends in exit 130 and one line naming the phase."""
     import importlib
 
-    from arecibo_casadi import metrics
+    from arecibo_casadi.simulate import metrics
 
     sim_module = importlib.import_module("arecibo_casadi.simulate")
 
@@ -44,7 +44,7 @@ def test_item1_ctrl_c_during_post_processing_is_exit_130_not_a_traceback(monkeyp
 def test_item1_ctrl_c_while_writing_names_the_complete_files(monkeypatch, tmp_path, capsys):
     """A Ctrl-C while --out is written is held until the file being written is complete, then exit 130 with the
     complete files named."""
-    from arecibo_casadi import plotting
+    from arecibo_casadi.report import plotting
 
     real = plotting.simulation_figures
 
@@ -139,7 +139,7 @@ def test_item7_bdf_above_order_5_is_refused_up_front(capsys):
 
 
 def test_item8_estimates_come_from_the_real_structure_and_integrator():
-    from arecibo_casadi import budget
+    from arecibo_casadi.infra import budget
 
     lumped, built = (
         budget.simulation(original(), 70, 0.1, "cvodes-bdf", False),
@@ -301,7 +301,7 @@ def test_item22_python_errors_name_their_argument(tmp_path, capsys):
 def test_item24_the_function_store_is_bounded(tmp_path, monkeypatch):
     import casadi as ca
 
-    from arecibo_casadi import fncache
+    from arecibo_casadi.infra import fncache
 
     monkeypatch.setenv("ARECIBO_FUNCTION_CACHE_DIR", str(tmp_path))
     monkeypatch.setenv("ARECIBO_FUNCTION_CACHE_MAX_MB", "0.05")  # about 52 kB
@@ -323,7 +323,7 @@ def test_item24_no_temp_folders_left_in_the_system_temp(tmp_path):
 def test_issue24_height_mode_failure_run_holds_still_without_a_break():
     """Issue 24's bug: a failure run in the height mode used the set jack tension, not the equilibrium's, so the
     platform moved 0.41 m in 2 s with no break at all (simulate: 2.6e-13 m)."""
-    from arecibo_casadi.failure import simulate_failure
+    from arecibo_casadi.simulate.failure import simulate_failure
 
     cfg = upgraded_as_built().replace(
         **{

@@ -16,7 +16,7 @@ pytest.importorskip("moorpy")
 
 from arecibo_casadi import modal_analysis, original, solve_equilibrium, upgraded_as_built  # noqa: E402
 from arecibo_casadi.errors import ConfigError  # noqa: E402
-from arecibo_casadi.peers import (  # noqa: E402
+from arecibo_casadi.peers.moorpy import (  # noqa: E402
     moorpy_equilibrium,
     our_end_tensions,
     platform_stiffness,

@@ -209,7 +209,7 @@ def test_element_tensions_are_EA_times_strain_with_the_thesis_cable():
 def test_thesis_numbers():
     """Section 4.3.4: "approximately 1.8 cm of a total 94 cm deflection"; section 7.4: about 4.5 MN per cable at
     1000 t (breaking strength 4.644 MN); table 7.3: k_eff for 0-9 backstays (errata 9 for the 5-backstay row)."""
-    from arecibo_casadi.geometry import tower_stiffness
+    from arecibo_casadi.model.geometry import tower_stiffness
 
     eq = solve_equilibrium(original())
     assert eq.tower_top_deflection_m[0] == pytest.approx(0.94, rel=0.02)

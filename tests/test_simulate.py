@@ -70,7 +70,7 @@ def test_radau5_frozen_jacobian_matches_the_reference(eq0):
 
 def test_radau5_survives_large_motion(eq0):
     """From the unstretched state (figure 3.2: metres of motion) the frozen Jacobian still converges."""
-    from arecibo_casadi.settle import unstretched_state
+    from arecibo_casadi.simulate.settle import unstretched_state
 
     x0 = unstretched_state(original())
     radau = simulate(original(), SteadyWind(), 3.0, integrator="radau5", step_s=0.01, x0=x0, reference=eq0)

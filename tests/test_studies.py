@@ -125,8 +125,8 @@ def test_thin_scripts_run_the_study_and_refuse_bad_options(tmp_path):
 def test_report_stamp_and_status(tmp_path, monkeypatch, capsys):
     """A study stamps its report with the command and the code fingerprint; `arecibo study status` calls it fresh
     with the same code, stale with other code or with a file missing, and stale without a manifest."""
-    from arecibo_casadi import provenance
     from arecibo_casadi.cli import main
+    from arecibo_casadi.infra import provenance
 
     out = tmp_path / "r"
     assert run_study("modal", ["--quick", "--out", str(out)]) == 0

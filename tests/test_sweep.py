@@ -294,8 +294,8 @@ def test_store_key_changes_with_the_code(tmp_path, monkeypatch):
     fingerprint a new key (so `arecibo study` never rebuilds a report from results of older code)."""
     import shutil
 
-    import arecibo_casadi.provenance as provenance
-    from arecibo_casadi.provenance import PACKAGE_DIR, code_fingerprint
+    import arecibo_casadi.infra.provenance as provenance
+    from arecibo_casadi.infra.provenance import PACKAGE_DIR, code_fingerprint
 
     copy = tmp_path / "pkg"
     shutil.copytree(PACKAGE_DIR, copy, ignore=shutil.ignore_patterns("__pycache__"))

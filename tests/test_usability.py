@@ -14,8 +14,8 @@ import pytest
 
 import arecibo_casadi as ac
 from arecibo_casadi import cli
-from arecibo_casadi.configfile import load_config_file, to_toml
-from arecibo_casadi.presets import PRESETS
+from arecibo_casadi.config.files import load_config_file, to_toml
+from arecibo_casadi.config.presets import PRESETS
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -27,12 +27,12 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from ..config import AreciboConfig
-from ..geometry import TOWER_ANGLES_RAD as ANGLES
-from ..geometry import derive
-from . import aero, cables, kinematics, platform, towers
-from .parameters import ParameterLayout, Params, symbol
-from .state import StateLayout
+from arecibo_casadi.config.fields import AreciboConfig
+from arecibo_casadi.model import aero, cables, kinematics, platform, towers
+from arecibo_casadi.model.geometry import TOWER_ANGLES_RAD as ANGLES
+from arecibo_casadi.model.geometry import derive
+from arecibo_casadi.model.parameters import ParameterLayout, Params, symbol
+from arecibo_casadi.model.state import StateLayout
 
 
 @dataclass(frozen=True, slots=True)
@@ -332,8 +332,8 @@ def _expressions(q, v, w, p, s: Structure):
 @functools.lru_cache(maxsize=32)
 def build_system(structure: Structure) -> System:
     """The CasADi Functions of the Arecibo model for ``structure``: built once per process, read from the on-disk
-    cache of this code's built Functions when another process built them (:mod:`arecibo_casadi.fncache`)."""
-    from .. import fncache
+    cache of this code's built Functions when another process built them (:mod:`arecibo_casadi.infra.fncache`)."""
+    from arecibo_casadi.infra import fncache
 
     description = repr(structure)
     stored = fncache.load("system", description)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from .aero import cable_element_drag
+from arecibo_casadi.model.aero import cable_element_drag
 
 #: the damping laws of an element's dashpot (``cables.damping_law``; docs/model.md E3, N21)
 DAMPING_LAWS = ("thesis", "material", "literal")

@@ -15,8 +15,8 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from ..config import AreciboConfig
-from ..geometry import CableChain, Tiedown, derive, thermal_tower_shifts
+from arecibo_casadi.config.fields import AreciboConfig
+from arecibo_casadi.model.geometry import CableChain, Tiedown, derive, thermal_tower_shifts
 
 #: entries that do not depend on the network (SI units)
 GLOBAL_NAMES: tuple[str, ...] = (
@@ -141,7 +141,7 @@ def parameter_values(
     }
     locked = ()
     if net.tiedowns == "locked" and tiedowns:
-        from ..equilibrium import locked_tiedown_lengths  # the reference state is an equilibrium
+        from arecibo_casadi.equilibrium import locked_tiedown_lengths  # the reference state is an equilibrium
 
         locked = locked_tiedown_lengths(config)
     shifts, rises = thermal_tower_shifts(config)

@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from ..config import ConfigError, _check_range
+from arecibo_casadi.config.fields import ConfigError, _check_range
 
 SPECTRA = ("von_karman", "kaimal")
 

@@ -6,7 +6,7 @@ thesis's settled state) or a given state, applies the wind (a
 as in the thesis; pass a :class:`~arecibo_casadi.model.wind.WindField` for
 other ramps or turbulence) and integrates in chunks of ``chunk_s`` with one
 reused integrator. It returns a :class:`Simulation`: the time series of the
-metrics (:mod:`arecibo_casadi.metrics`), their indicators, the solver
+metrics (:mod:`arecibo_casadi.simulate.metrics`), their indicators, the solver
 statistics and the wall time. A failed run raises
 :class:`~arecibo_casadi.errors.IntegrationError` with the time reached.
 """
@@ -25,19 +25,19 @@ import numpy as np
 if TYPE_CHECKING:
     import pandas as pd  # imported where used: pandas costs 0.26 s of every command's start-up
 
-from ..config import AreciboConfig
-from ..equilibrium import Equilibrium, solve_equilibrium
-from ..errors import ConfigError, IntegrationError
-from ..geometry import derive
-from ..interrupt import Interrupted, set_phase, sigint_guard, was_interrupt
-from ..interrupt import pending as interrupt_pending
-from ..metrics import INDICATOR_METRICS, indicators, time_series
-from ..model.assemble import structure_of
-from ..model.parameters import parameter_vector
-from ..model.wind import CALM, Ramp, SteadyWind, WindField
-from ..provenance import dumps, provenance
-from .integrators import INTEGRATORS, ChunkStats, SolverOptions, get_backend, make_runner
-from .problem import ProblemShape, build_problem
+from arecibo_casadi.config.fields import AreciboConfig
+from arecibo_casadi.equilibrium import Equilibrium, solve_equilibrium
+from arecibo_casadi.errors import ConfigError, IntegrationError
+from arecibo_casadi.infra.interrupt import Interrupted, set_phase, sigint_guard, was_interrupt
+from arecibo_casadi.infra.interrupt import pending as interrupt_pending
+from arecibo_casadi.infra.provenance import dumps, provenance
+from arecibo_casadi.model.assemble import structure_of
+from arecibo_casadi.model.geometry import derive
+from arecibo_casadi.model.parameters import parameter_vector
+from arecibo_casadi.model.wind import CALM, Ramp, SteadyWind, WindField
+from arecibo_casadi.simulate.integrators import INTEGRATORS, ChunkStats, SolverOptions, get_backend, make_runner
+from arecibo_casadi.simulate.metrics import INDICATOR_METRICS, indicators, time_series
+from arecibo_casadi.simulate.problem import ProblemShape, build_problem
 
 #: a state component beyond this (m, rad, m/s) is a blow-up, not a wind response
 BLOW_UP_LIMIT = 1.0e3
@@ -45,7 +45,7 @@ BLOW_UP_LIMIT = 1.0e3
 
 @dataclass(frozen=True)
 class Simulation:
-    """A wind run: time series, indicators and solver statistics (SI units, see :mod:`arecibo_casadi.metrics`)."""
+    """A wind run: time series, indicators and solver statistics (SI units, see :mod:`.metrics`)."""
 
     config: AreciboConfig
     wind: WindField
@@ -103,14 +103,14 @@ class Simulation:
     @property
     def warnings(self) -> list[str]:
         """A real cable above its breaking strength at any output time (the peak force at its tower top)."""
-        from ..checks import cable_warnings
+        from arecibo_casadi.report.checks import cable_warnings
 
         return cable_warnings(self.cable_peaks(), when=" at its peak")
 
     def cable_peaks(self) -> list[dict]:
         """Every cable group at its largest force over the run (force per real cable, N; utilisation; time, s)."""
-        from ..loads import cable_groups
-        from ..metrics import chain_label
+        from arecibo_casadi.model.loads import cable_groups
+        from arecibo_casadi.simulate.metrics import chain_label
 
         d = derive(self.config)
         groups = cable_groups(self.config, np.zeros(len(d.chains)), np.zeros(len(d.tiedowns)))
@@ -136,7 +136,7 @@ class Simulation:
             raise ConfigError("format", fmt, "csv or parquet")
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        from ..outputs import file_done
+        from arecibo_casadi.report.folders import file_done
 
         paths = []
         if fmt == "parquet":
@@ -170,7 +170,7 @@ class Simulation:
 
         import pandas as pd
 
-        from ..model.wind import Ramp, Turbulence
+        from arecibo_casadi.model.wind import Ramp, Turbulence
 
         folder = Path(folder)
         summary_path = folder / "summary.json"
@@ -221,7 +221,7 @@ class Simulation:
     def plot(self, out_dir: str | Path | None = None):
         """Figures like figures 6.11 to 6.17: with no ``out_dir`` a dict name -> matplotlib Figure (nothing is
         written); with ``out_dir`` the PNG files written there (a list of paths; the figures are closed)."""
-        from ..plotting import plot_simulation, simulation_figures
+        from arecibo_casadi.report.plotting import plot_simulation, simulation_figures
 
         return simulation_figures(self) if out_dir is None else plot_simulation(self, out_dir)
 
@@ -284,10 +284,10 @@ def simulate(
     (solved when not given). ``progress`` prints a bar on stderr for runs
     longer than two seconds. ``extra_damping_per_s`` adds the settle's
     mass-proportional damping (zero at rest, so it moves no equilibrium; see
-    :mod:`arecibo_casadi.settle`); the thesis's runs have none.
+    :mod:`arecibo_casadi.simulate.settle`); the thesis's runs have none.
     """
     # every check before any graph is built
-    from ..equilibrium import check_inputs
+    from arecibo_casadi.equilibrium import check_inputs
 
     check_inputs(config)
     wind_field = _as_field(wind)

@@ -9,7 +9,7 @@ and a :class:`ChunkStats`). A runner keeps its solver state on the instance.
 CasADi Functions behind the runners are cached by shape, so every chunk and
 every run with the same shape reuses one (the rule: build CasADi Functions
 once); with ``jit`` the compiled RK4 step and Radau stage function come from
-the shared on-disk cache (:func:`arecibo_casadi.jit.compiled_function`).
+the shared on-disk cache (:func:`arecibo_casadi.infra.jit.compiled_function`).
 :func:`register` adds an integrator.
 
 ``INTEGRATORS`` maps the public names to backends:
@@ -43,10 +43,10 @@ from typing import ClassVar, NamedTuple
 import casadi as ca
 import numpy as np
 
-from ..errors import ConfigError, IntegrationError
-from ..geometry import TOWER_ANGLES_RAD
-from ..jit import compiled_function
-from .problem import Problem, ProblemShape, build_problem
+from arecibo_casadi.errors import ConfigError, IntegrationError
+from arecibo_casadi.infra.jit import compiled_function
+from arecibo_casadi.model.geometry import TOWER_ANGLES_RAD
+from arecibo_casadi.simulate.problem import Problem, ProblemShape, build_problem
 
 #: RK4's stability boundary on the imaginary axis, |h lambda| <= 2 sqrt(2)
 RK4_IMAG_LIMIT = 2.0 * math.sqrt(2.0)
@@ -383,7 +383,7 @@ class FixedRadauRunner(Runner):
 
     def __init__(self, problem, dt_out, n, options, backend, P=None):
         super().__init__(problem, dt_out, n, options, backend, P)
-        from .radau import _stage_map
+        from arecibo_casadi.simulate.radau import _stage_map
 
         # default step 0.1 s (at most the output step): 4e-7 m from the reference at 5 to 40 elements
         # (docs/results/benchmark_simulate.md); halving it gains a factor of 30 in error for twice the time
@@ -393,7 +393,7 @@ class FixedRadauRunner(Runner):
         self._solver = None
 
     def _integrate(self, z0, P):
-        from .radau import FrozenRadau
+        from arecibo_casadi.simulate.radau import FrozenRadau
 
         # one solver per run: chunks differ only in their time offset
         h, k, n, problem = self.step_s, self.k, self.n, self.problem
@@ -445,13 +445,13 @@ class AdaptiveRadauRunner(Runner):
 
     def __init__(self, problem, dt_out, n, options, backend, P=None):
         super().__init__(problem, dt_out, n, options, backend, P)
-        from .radau import AdaptiveRadau
+        from arecibo_casadi.simulate.radau import AdaptiveRadau
 
         self._solver_class = AdaptiveRadau
         if options.jit:
             # the same solver with its loop in C (radau_compiled): compiled (or loaded from the cache) now, so the
             # compilation is build time, not run time
-            from .radau_compiled import CompiledRadau, kernel_for
+            from arecibo_casadi.simulate.radau_compiled import CompiledRadau, kernel_for
 
             kernel_for(problem.ode)
             self._solver_class = CompiledRadau

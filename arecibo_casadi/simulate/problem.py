@@ -16,7 +16,7 @@ in local time from 0 and sees the wind at ``t_offset + t``. The shape of the
 graph is fixed by the model :class:`~arecibo_casadi.model.assemble.Structure`,
 the number of gust harmonics and the chains of the event slots; every number is in ``P``.
 
-Cable events (issue 14, :mod:`arecibo_casadi.failure`): slot k belongs to chain ``event_chains[k]`` and holds
+Cable events (issue 14, :mod:`arecibo_casadi.simulate.failure`): slot k belongs to chain ``event_chains[k]`` and holds
 (start time t_k, ramp time tau_k, area fraction a_k, drag-diameter fraction d_k, length fraction l_k). A socket
 slip grows the chain's unstretched length by the factor 1 + sum_k l_k r_k(t). The chain's area and drag
 diameter are scaled by s_j(t) = max(1 - sum_k a_k r_k(t), S_MIN), r_k the linear ramp from 0 at t_k to 1 at
@@ -33,8 +33,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..model.assemble import Structure, build_system
-from ..model.wind import n_wind_parameters, wind_expression
+from arecibo_casadi.model.assemble import Structure, build_system
+from arecibo_casadi.model.wind import n_wind_parameters, wind_expression
 
 #: a break time that never comes, s
 NEVER_S = 1.0e30

@@ -78,12 +78,12 @@ def _stage_map(shape, jit: bool = False) -> ca.Function:
     Compiled at -O1: at 40 elements it takes 5 s and cuts a call from 0.71 to 0.42 ms; -O2 took 36 s for
     0.49 ms (measured on this 2-core machine).
     """
-    from .problem import build_problem
+    from arecibo_casadi.simulate.problem import build_problem
 
     prob = build_problem(shape)
     if not jit:
         return prob.ode.map(3)
-    from ..jit import compiled_function
+    from arecibo_casadi.infra.jit import compiled_function
 
     # compiled once per graph into the shared cache (jit.compiled_function), loaded by later runs and processes
     return compiled_function(ca.Function("ode_jit", [prob.z, prob.t, prob.P], [prob.ode_expr]), "-O1").map(3)

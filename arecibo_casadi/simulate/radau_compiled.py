@@ -33,8 +33,8 @@ import numpy as np
 import scipy.sparse
 import scipy.sparse.linalg
 
-from ..jit import compile_shared, compiled_root, compiler
-from . import radau
+from arecibo_casadi.infra.jit import compile_shared, compiled_root, compiler
+from arecibo_casadi.simulate import radau
 
 #: the compiler flags: the generated right-hand side at -O1 (at 40 elements -O2 took 26 s to compile against
 #: 3.5 s, for 0.31 s against 0.33 s per 70 s run), its helpers hidden so that they are called directly, not through

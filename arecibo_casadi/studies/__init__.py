@@ -11,7 +11,7 @@ A study writes into ``arecibo-results/NAME`` under the current directory unless
 ``--out`` says otherwise; the committed reports are regenerated only by an
 explicit ``--out docs/results`` from the repository root. The folder is checked
 before anything runs, and the files of the study's previous run there that this
-run did not write are removed (:class:`~arecibo_casadi.outputs.ReportFolder`).
+run did not write are removed (:class:`~arecibo_casadi.report.folders.ReportFolder`).
 """
 
 from __future__ import annotations
@@ -157,8 +157,8 @@ def run_study(name: str, argv: list[str] | None = None) -> int:
     previous run there are removed afterwards, and what it wrote is listed (see the module docstring)."""
     import shlex
 
-    from ..errors import ConfigError
-    from ..outputs import ReportFolder, ensure_writable_dir
+    from arecibo_casadi.errors import ConfigError
+    from arecibo_casadi.report.folders import ReportFolder, ensure_writable_dir
 
     if name not in STUDIES:
         raise ConfigError("study", name, "one of list, all, " + ", ".join(STUDIES))

@@ -18,10 +18,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from ..presets import original  # noqa: E402
-from ..report import at_most, markdown_table, within, within_factor  # noqa: E402
-from ..sweep import run_sweep  # noqa: E402
-from . import StudyParser, common_arguments, gaps  # noqa: E402
+from arecibo_casadi.config.presets import original  # noqa: E402
+from arecibo_casadi.report.tables import at_most, markdown_table, within, within_factor  # noqa: E402
+from arecibo_casadi.studies import StudyParser, common_arguments, gaps  # noqa: E402
+from arecibo_casadi.sweep import run_sweep  # noqa: E402
 
 #: table 6.2 (test 19 has no speed in the text and is left out)
 TABLE_6_2_SPEEDS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 14, 15, 20, 25, 30)
@@ -158,8 +158,8 @@ def main_settle(argv=None) -> int:
 def compute_settle(quick: bool = False) -> dict:
     """The settles of section 6.6: the errata-3 dashpot and eq. 3.11 literal over the figures' span, a damped
     settle to the end, and the rootfinder's equilibria they are compared with."""
-    from .. import solve_equilibrium
-    from ..settle import settle
+    from arecibo_casadi import solve_equilibrium
+    from arecibo_casadi.simulate.settle import settle
 
     config = original()
     literal_config = config.replace(**{"cables.damping_law": "literal"})
@@ -621,9 +621,9 @@ def main_cases(argv=None) -> int:
 
 def compute_cases(quick: bool = False) -> dict:
     """Cases A and B of section 6.9 run from the zero-wind equilibrium (RK4)."""
-    from .. import SteadyWind, solve_equilibrium
-    from ..model.wind import Ramp, Turbulence, WindField
-    from ..simulate import simulate
+    from arecibo_casadi import SteadyWind, solve_equilibrium
+    from arecibo_casadi.model.wind import Ramp, Turbulence, WindField
+    from arecibo_casadi.simulate import simulate
 
     config = original()
     eq = solve_equilibrium(config)

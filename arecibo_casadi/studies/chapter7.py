@@ -12,9 +12,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from ..report import at_most, markdown_table, within  # noqa: E402
-from ..sweep import preset_where_missing  # noqa: E402
-from .chapter6 import THESIS_NUMBER_TOL, _finish, _header, _start, _sweep  # noqa: E402
+from arecibo_casadi.report.tables import at_most, markdown_table, within  # noqa: E402
+from arecibo_casadi.studies.chapter6 import THESIS_NUMBER_TOL, _finish, _header, _start, _sweep  # noqa: E402
+from arecibo_casadi.sweep import preset_where_missing  # noqa: E402
 
 #: (variable, column, values, tests) of table 7.1; 10 m/s toward 0 deg unless the variable is the speed
 VARIABLES = [

@@ -23,10 +23,10 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from arecibo_casadi import SteadyWind, original, plasma_rope, solve_equilibrium, upgraded  # noqa: E402
-from arecibo_casadi.geometry import derive, tower_stiffness  # noqa: E402
-from arecibo_casadi.report import at_most, within  # noqa: E402
-from arecibo_casadi.report import markdown_table as _md_table  # noqa: E402
-from arecibo_casadi.settle import settle  # noqa: E402
+from arecibo_casadi.model.geometry import derive, tower_stiffness  # noqa: E402
+from arecibo_casadi.report.tables import at_most, within  # noqa: E402
+from arecibo_casadi.report.tables import markdown_table as _md_table  # noqa: E402
+from arecibo_casadi.simulate.settle import settle  # noqa: E402
 from arecibo_casadi.studies import single_study_arguments  # noqa: E402
 
 

@@ -22,10 +22,10 @@ import math
 import numpy as np
 import pandas as pd
 
-from ..config import AreciboConfig
-from ..equilibrium import solve_equilibrium
-from ..model.wind import SteadyWind
-from ..report import at_most
+from arecibo_casadi.config.fields import AreciboConfig
+from arecibo_casadi.equilibrium import solve_equilibrium
+from arecibo_casadi.model.wind import SteadyWind
+from arecibo_casadi.report.tables import at_most
 
 #: the thesis's numbers: (metric, thesis value, wind speed m/s, section)
 TILT = ("tilt_rad", 3.5e-4, 20.0, "6.7.1: tilt about 3.5e-4 rad at 20 m/s")
@@ -73,9 +73,9 @@ def _moment_arm(config: AreciboConfig, speed: float, target_tilt: float) -> dict
     """The height above the centre of mass at which the truss drag would have to act to give ``target_tilt``."""
     import casadi as ca
 
-    from ..modal import modal_analysis
-    from ..model.aero import platform_drag
-    from ..peers import platform_stiffness
+    from arecibo_casadi.modal import modal_analysis
+    from arecibo_casadi.model.aero import platform_drag
+    from arecibo_casadi.peers.moorpy import platform_stiffness
 
     wind = SteadyWind(speed_m_s=speed)
     eq = solve_equilibrium(config, wind)
@@ -181,7 +181,7 @@ def _plausible(row, config: AreciboConfig) -> str:
 
 def present(frame: pd.DataFrame, config: AreciboConfig) -> list[str]:
     """Markdown rows: the table, and per row whether the value needed is plausible."""
-    from ..report import markdown_table
+    from arecibo_casadi.report.tables import markdown_table
 
     shown = frame[["thesis_claim", "thesis", "ours", "input", "ours_input", "needed_input", "needed_over_ours"]]
     lines = [

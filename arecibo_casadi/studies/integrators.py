@@ -31,20 +31,20 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from ..errors import IntegrationError  # noqa: E402
-from ..jit import jit_options  # noqa: E402
-from ..report import markdown_table  # noqa: E402
-from ..simulate.integrators import RK4_IMAG_LIMIT  # noqa: E402
-from . import single_study_arguments  # noqa: E402
+from arecibo_casadi.errors import IntegrationError  # noqa: E402
+from arecibo_casadi.infra.jit import jit_options  # noqa: E402
+from arecibo_casadi.report.tables import markdown_table  # noqa: E402
+from arecibo_casadi.simulate.integrators import RK4_IMAG_LIMIT  # noqa: E402
+from arecibo_casadi.studies import single_study_arguments  # noqa: E402
 
 POSITION = ["cm_x_m", "cm_y_m", "cm_z_m"]
 
 
 def _case(name: str, n: int, quick: bool):
     """(config, wind, duration, x0, reference equilibrium) of a study case."""
-    from .. import SteadyWind, original, solve_equilibrium
-    from ..model.state import StateLayout
-    from ..model.wind import Ramp, Turbulence, WindField
+    from arecibo_casadi import SteadyWind, original, solve_equilibrium
+    from arecibo_casadi.model.state import StateLayout
+    from arecibo_casadi.model.wind import Ramp, Turbulence, WindField
 
     config = original().replace(n_elements=n)
     eq = solve_equilibrium(config)
@@ -108,7 +108,7 @@ def _errors(sim, ref) -> dict:
 
 def run_case(name: str, n: int, quick: bool, log=print) -> tuple[pd.DataFrame, dict]:
     """Every integrator on its ladder for one case and discretisation; the reference's own error."""
-    from ..simulate import simulate
+    from arecibo_casadi.simulate import simulate
 
     config, wind, duration, x0, eq = _case(name, n, quick)
     common = {"reference": eq, "x0": x0}
@@ -170,9 +170,9 @@ def run_case(name: str, n: int, quick: bool, log=print) -> tuple[pd.DataFrame, d
 
 def stiffness_table(ns, quick: bool) -> pd.DataFrame:
     """Largest eigenvalue, stiffness ratio, predicted and observed RK4 step limits."""
-    from .. import SteadyWind, original, solve_equilibrium
-    from ..modal import modal_analysis
-    from ..simulate import simulate
+    from arecibo_casadi import SteadyWind, original, solve_equilibrium
+    from arecibo_casadi.modal import modal_analysis
+    from arecibo_casadi.simulate import simulate
 
     rows = []
     for n in ns:
@@ -206,9 +206,9 @@ def stiffness_table(ns, quick: bool) -> pd.DataFrame:
 
 def evaluation_cost(ns) -> pd.DataFrame:
     """Cost of one right-hand-side evaluation: SX virtual machine, MX wrapper, jit-compiled C (-O1)."""
-    from .. import original, solve_equilibrium
-    from ..model.assemble import build_system, structure_of
-    from ..model.parameters import parameter_vector
+    from arecibo_casadi import original, solve_equilibrium
+    from arecibo_casadi.model.assemble import build_system, structure_of
+    from arecibo_casadi.model.parameters import parameter_vector
 
     rows = []
     for n in ns:
@@ -541,7 +541,7 @@ def present(res: IntegratorResults, out, quick: bool) -> int:
 
 def _claims(res: IntegratorResults) -> dict:
     """The numbers the report's prose states, computed from the results."""
-    from ..presets import original
+    from arecibo_casadi.config.presets import original
 
     runs, stiff = res.runs, res.stiffness
     cfg = original()

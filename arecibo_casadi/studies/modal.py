@@ -26,8 +26,8 @@ import pandas as pd  # noqa: E402
 
 from arecibo_casadi import SteadyWind, original, solve_equilibrium, upgraded  # noqa: E402
 from arecibo_casadi.modal import modal_analysis  # noqa: E402
-from arecibo_casadi.plotting import plot_mode_shapes  # noqa: E402
-from arecibo_casadi.report import markdown_table  # noqa: E402
+from arecibo_casadi.report.plotting import plot_mode_shapes  # noqa: E402
+from arecibo_casadi.report.tables import markdown_table  # noqa: E402
 from arecibo_casadi.simulate.integrators import RK4_IMAG_LIMIT  # noqa: E402
 from arecibo_casadi.studies import single_study_arguments  # noqa: E402
 

@@ -19,13 +19,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..equilibrium import solve_equilibrium
-from ..modal import modal_analysis
-from ..model.parameters import parameter_vector
-from ..model.wind import Ramp, SteadyWind, WindField
-from ..presets import get_preset
-from ..report import markdown_table
-from . import Steps, single_study_arguments, study_command
+from arecibo_casadi.config.presets import get_preset
+from arecibo_casadi.equilibrium import solve_equilibrium
+from arecibo_casadi.modal import modal_analysis
+from arecibo_casadi.model.parameters import parameter_vector
+from arecibo_casadi.model.wind import Ramp, SteadyWind, WindField
+from arecibo_casadi.report.tables import markdown_table
+from arecibo_casadi.studies import Steps, single_study_arguments, study_command
 
 #: the configurations compared: (label, preset, changes)
 NETWORKS = (
@@ -118,7 +118,7 @@ def _compute(quick: bool, t0: float, steps) -> NetworkResults:
                     "damping_ratio": float(r["damping_ratio"]),
                 }
             )
-        from ..simulate import simulate
+        from arecibo_casadi.simulate import simulate
 
         duration = 10.0 if quick else 70.0
         wind = WindField(mean=SteadyWind(speed_m_s=WIND_SPEED_M_S), ramp=Ramp())
@@ -152,7 +152,7 @@ def _compute(quick: bool, t0: float, steps) -> NetworkResults:
 def compute_temperature(cases) -> pd.DataFrame:
     """Per case: the platform's height change per kelvin by central differences (+-DT_K) and by the implicit
     function theorem on the graph, and the jack tension change per kelvin (the 'height' mode's unknown)."""
-    from ..equilibrium import sensitivity
+    from arecibo_casadi.equilibrium import sensitivity
 
     rows = []
     for label, preset, changes in cases:
@@ -187,7 +187,7 @@ def _verdict_close(difference: float, bound: float, unit: str) -> str:
 
 
 def _chain_length(name_end: str) -> float:
-    from ..geometry import cable_chains
+    from arecibo_casadi.model.geometry import cable_chains
 
     return next(
         c.unstretched_length_m for c in cable_chains(get_preset("upgraded_as_built")) if c.name.endswith(name_end)

@@ -40,7 +40,7 @@ from arecibo_casadi.optimise import (  # noqa: E402
     optimise_attachment,
     reference_values,
 )
-from arecibo_casadi.report import markdown_table  # noqa: E402
+from arecibo_casadi.report.tables import markdown_table  # noqa: E402
 from arecibo_casadi.simulate import simulate  # noqa: E402
 from arecibo_casadi.studies import single_study_arguments  # noqa: E402
 

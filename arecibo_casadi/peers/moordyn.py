@@ -16,7 +16,7 @@ and no wind it expresses the discrete system we integrate, element for element:
   MoorDyn's free surface; coordinates written with 17 significant digits.
 
 MoorDyn has no tower-top springs, air drag or wind, and its seabed and surface must be kept out of the way: the
-configurations it can express are those of :func:`arecibo_casadi.peers.check_expressible` with the air density set
+configurations it can express are those of :func:`.moorpy.check_expressible` with the air density set
 to zero (:func:`expressible_config`).
 
 The peer's own state is written in its binary state format (the format of its ``moorpy_export``): the body's
@@ -42,10 +42,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .config import AreciboConfig
-from .errors import AreciboError, ConfigError
-from .geometry import derive
-from .model.cables import MATERIAL_CALIBRATION_ELEMENTS
+from arecibo_casadi.config.fields import AreciboConfig
+from arecibo_casadi.errors import AreciboError, ConfigError
+from arecibo_casadi.model.cables import MATERIAL_CALIBRATION_ELEMENTS
+from arecibo_casadi.model.geometry import derive
 
 #: MoorDyn's z: everything is shifted down by this, m (its free surface is z = 0)
 Z_SHIFT_M = -500.0
@@ -71,7 +71,7 @@ def version() -> str:
 
 def expressible_config(config: AreciboConfig) -> AreciboConfig:
     """``config`` as MoorDyn can express it: rigid tower tops and no air (checked), ConfigError otherwise."""
-    from .peers import check_expressible
+    from arecibo_casadi.peers.moorpy import check_expressible
 
     check_expressible(config)
     if config.aero.air_density_kg_m3 != 0.0:
@@ -96,7 +96,7 @@ class MoorDynLine:
 
 def moordyn_lines(config: AreciboConfig) -> list[MoorDynLine]:
     """The chains of ``config`` as MoorDyn lines (numbers from the project's derived values)."""
-    from .peers import _line_numbers
+    from arecibo_casadi.peers.moorpy import _line_numbers
 
     n = config.n_elements
     law = config.cables.damping_law
@@ -130,7 +130,7 @@ def moordyn_input(config: AreciboConfig, cm_z_m: float, dt_s: float) -> str:
     lines = moordyn_lines(config)
     inertia = d.platform_inertia_kg_m2
     txt = [
-        "Arecibo platform (arecibo_casadi.peer_moordyn)",
+        "Arecibo platform (arecibo_casadi.peers.moordyn)",
         "---------------------- LINE TYPES -----------------------------------",
         "TypeName Diam Mass/m EA BA/-zeta EI Cd Ca CdAx CaAx",
         "(name) (m) (kg/m) (N) (N-s/-) (N-m^2) (-) (-) (-) (-)",
@@ -179,7 +179,7 @@ def state_bytes(config: AreciboConfig, state: np.ndarray) -> bytes:
     """Our state x = [q; v] in MoorDyn's binary state format (body, a placeholder per point, line nodes)."""
     from scipy.spatial.transform import Rotation
 
-    from .model.state import StateLayout
+    from arecibo_casadi.model.state import StateLayout
 
     lay = StateLayout(config.n_elements, len(derive(config).chains))
     q, v = state[: lay.nq], state[lay.nq :]
@@ -243,7 +243,7 @@ def run_moordyn(
     config = expressible_config(config)
     if not (math.isfinite(duration_s) and duration_s > 0 and 0 < output_step_s <= duration_s):
         raise ConfigError("duration_s", duration_s, "a duration > 0 s and an output step in (0, duration]")
-    from .model.state import StateLayout
+    from arecibo_casadi.model.state import StateLayout
 
     lay = StateLayout(config.n_elements, len(derive(config).chains))
     with tempfile.TemporaryDirectory(prefix="arecibo-moordyn-") as tmp:
@@ -263,7 +263,7 @@ def run_moordyn(
             "breaks": [[float(t), int(j)] for t, j in breaks],
         }
         (folder / "job.json").write_text(json.dumps(job))
-        code = f"from arecibo_casadi.peer_moordyn import _worker; _worker({str(folder)!r})"
+        code = f"from arecibo_casadi.peers.moordyn import _worker; _worker({str(folder)!r})"
         proc = subprocess.run(
             [sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout_s, cwd=folder
         )

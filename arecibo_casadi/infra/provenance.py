@@ -17,9 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .config import AreciboConfig, flatten
+from arecibo_casadi.config.fields import AreciboConfig, flatten
 
-PACKAGE_DIR = Path(__file__).resolve().parent
+PACKAGE_DIR = Path(__file__).resolve().parent.parent  # arecibo_casadi/, every subpackage included
 
 
 @functools.lru_cache(maxsize=4)
@@ -51,7 +51,7 @@ def library_versions() -> dict:
 
     import casadi
 
-    from . import __version__
+    from arecibo_casadi import __version__
 
     return {
         "arecibo_casadi": __version__,
@@ -64,7 +64,7 @@ def library_versions() -> dict:
 
 def overrides(config: AreciboConfig) -> dict:
     """The fields (dotted names) in which ``config`` differs from the preset it was made from."""
-    from .presets import PRESETS
+    from arecibo_casadi.config.presets import PRESETS
 
     base_name = config.base_name
     if base_name not in PRESETS:

@@ -34,8 +34,8 @@ from pathlib import Path
 
 import casadi as ca
 
-from .errors import ConfigError
-from .outputs import pid_alive
+from arecibo_casadi.errors import ConfigError
+from arecibo_casadi.report.folders import pid_alive
 
 
 def jit_root() -> Path:

@@ -26,18 +26,18 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 import pandas as pd
 
-from .config import AreciboConfig, parse_removal, removal_side
-from .errors import ConfigError, ConvergenceError, IntegrationError
-from .geometry import derive
-from .interrupt import Interrupted, set_phase, sigint_guard, was_interrupt
-from .interrupt import pending as interrupt_pending
-from .loads import group_index
-from .metrics import chain_label, time_series
-from .model.assemble import structure_of
-from .model.parameters import parameter_vector
-from .model.wind import CALM, SteadyWind, WindField
-from .simulate.integrators import ChunkStats, SolverOptions, get_backend, make_runner
-from .simulate.problem import IDLE_EVENT, ProblemShape, build_problem, chain_scales
+from arecibo_casadi.config.fields import AreciboConfig, parse_removal, removal_side
+from arecibo_casadi.errors import ConfigError, ConvergenceError, IntegrationError
+from arecibo_casadi.infra.interrupt import Interrupted, set_phase, sigint_guard, was_interrupt
+from arecibo_casadi.infra.interrupt import pending as interrupt_pending
+from arecibo_casadi.model.assemble import structure_of
+from arecibo_casadi.model.geometry import derive
+from arecibo_casadi.model.loads import group_index
+from arecibo_casadi.model.parameters import parameter_vector
+from arecibo_casadi.model.wind import CALM, SteadyWind, WindField
+from arecibo_casadi.simulate.integrators import ChunkStats, SolverOptions, get_backend, make_runner
+from arecibo_casadi.simulate.metrics import chain_label, time_series
+from arecibo_casadi.simulate.problem import IDLE_EVENT, ProblemShape, build_problem, chain_scales
 
 #: default rupture time of a break, s (well under 1 % of the lowest platform period, about 6 s)
 RUPTURE_S = 0.01
@@ -205,7 +205,7 @@ class FailureRun:
     stats: dict = field(default_factory=dict)
 
     def summary(self) -> dict:
-        from .provenance import provenance
+        from arecibo_casadi.infra.provenance import provenance
 
         def _clean(v):
             return None if isinstance(v, float) and not math.isfinite(v) else v
@@ -306,8 +306,8 @@ def simulate_failure(
     cascade: one number, or a mapping by kind (``{"main": 0.6}``) or by tower and kind (``{"T3:main": 0.6}``),
     to represent capacity lost to socket damage.
     """
-    from .equilibrium import solve_equilibrium
-    from .simulate import _as_field, _n_outputs
+    from arecibo_casadi.equilibrium import solve_equilibrium
+    from arecibo_casadi.simulate import _as_field, _n_outputs
 
     # every check before any graph is built
     given = _as_field(wind)
@@ -626,7 +626,7 @@ def _parameter_columns(problem, p, events, times, shape) -> np.ndarray:
 
 
 def build_system_outputs(structure, n):
-    from .metrics import _mapped_outputs
+    from arecibo_casadi.simulate.metrics import _mapped_outputs
 
     return _mapped_outputs(structure, n)
 

@@ -28,15 +28,15 @@ import numpy as np
 if TYPE_CHECKING:
     import pandas as pd  # imported where used: pandas costs 0.26 s of every command's start-up
 
-from .config import AreciboConfig
-from .errors import ConfigError, ConvergenceError, IntegrationError
-from .geometry import derive, tower_rest_points
-from .interrupt import Interrupted, sigint_guard, was_interrupt
-from .interrupt import pending as interrupt_pending
-from .model.assemble import Structure, build_system, structure_of
-from .model.parameters import parameter_vector
-from .model.wind import CALM, SteadyWind
-from .provenance import provenance
+from arecibo_casadi.config.fields import AreciboConfig
+from arecibo_casadi.errors import ConfigError, ConvergenceError, IntegrationError
+from arecibo_casadi.infra.interrupt import Interrupted, sigint_guard, was_interrupt
+from arecibo_casadi.infra.interrupt import pending as interrupt_pending
+from arecibo_casadi.infra.provenance import provenance
+from arecibo_casadi.model.assemble import Structure, build_system, structure_of
+from arecibo_casadi.model.geometry import derive, tower_rest_points
+from arecibo_casadi.model.parameters import parameter_vector
+from arecibo_casadi.model.wind import CALM, SteadyWind
 
 
 def unstretched_state(config: AreciboConfig) -> np.ndarray:
@@ -102,8 +102,8 @@ class SettleResult:
 
     @property
     def warnings(self) -> list[str]:
-        """An unsettled run says so (see :mod:`arecibo_casadi.checks`)."""
-        from .checks import settle_warnings
+        """An unsettled run says so (see :mod:`arecibo_casadi.report.checks`)."""
+        from arecibo_casadi.report.checks import settle_warnings
 
         return settle_warnings(self.late_amplitude_m(), self.distance_from_equilibrium_m)
 
@@ -170,7 +170,7 @@ def settle(
     every ``output_step_s`` (rounded so that each chunk holds a whole number of samples). ``progress`` shows a bar on
     stderr for runs longer than two seconds. At the end the final state is compared with the rootfinder's
     equilibrium under the same wind (``distance_from_equilibrium_m``; :attr:`SettleResult.warnings`). Ctrl-C raises
-    :class:`~arecibo_casadi.interrupt.Interrupted` with the time reached.
+    :class:`~arecibo_casadi.infra.interrupt.Interrupted` with the time reached.
     """
     n_total = check_times(duration_s, output_step_s)
     if not (extra_damping_per_s >= 0 and math.isfinite(extra_damping_per_s)):
@@ -249,7 +249,7 @@ def settle(
             "deflection_t1_m": defl,
         }
     )
-    from .equilibrium import solve_equilibrium
+    from arecibo_casadi.equilibrium import solve_equilibrium
 
     try:
         eq = solve_equilibrium(config, wind)

@@ -17,9 +17,9 @@ import math
 
 import numpy as np
 
-from .config import AreciboConfig
-from .errors import ConfigError
-from .geometry import RIGID_K_EFF_N_PER_M, TOWER_ANGLES_RAD, derive
+from arecibo_casadi.config.fields import AreciboConfig
+from arecibo_casadi.errors import ConfigError
+from arecibo_casadi.model.geometry import RIGID_K_EFF_N_PER_M, TOWER_ANGLES_RAD, derive
 
 #: MoorPy's z: everything is shifted down by this, m (its free surface is z = 0)
 Z_SHIFT_M = -500.0

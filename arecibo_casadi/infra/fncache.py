@@ -3,7 +3,7 @@
 Building the model graph costs 0.06-0.15 s at 5 elements (seconds at 40), more than the
 equilibrium solve itself; CasADi can serialise a built Function and read it back in a
 few milliseconds (``Function.serialize`` / ``Function.deserialize``). A stored entry is
-keyed by the package's code fingerprint (:func:`arecibo_casadi.provenance.code_fingerprint`),
+keyed by the package's code fingerprint (:func:`arecibo_casadi.infra.provenance.code_fingerprint`),
 the CasADi version and a description of what was built (the model structure), so a
 change to any model file, or a new CasADi, is a miss: the cache never hands back a
 graph of other code. Entries of other code fingerprints are removed when a new entry is
@@ -54,7 +54,7 @@ def enabled() -> bool:
 
 
 def _fingerprint() -> str:
-    from .provenance import code_fingerprint
+    from arecibo_casadi.infra.provenance import code_fingerprint
 
     return code_fingerprint()
 

@@ -12,8 +12,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import AUX_SIDES, AreciboConfig, TowerConfig, TowerGeometry, parse_removal, removal_side
-from .errors import ConfigError
+from arecibo_casadi.config.fields import (
+    AUX_SIDES,
+    AreciboConfig,
+    TowerConfig,
+    TowerGeometry,
+    parse_removal,
+    removal_side,
+)
+from arecibo_casadi.errors import ConfigError
 
 #: the stiffness used for a rigid tower, as in the thesis (section 7.4)
 RIGID_K_EFF_N_PER_M = 1.0e20

@@ -10,9 +10,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .geometry import attachment_points_body, derive  # noqa: E402
-from .model.kinematics import rotation_matrix  # noqa: E402
-from .outputs import file_done  # noqa: E402
+from arecibo_casadi.model.geometry import attachment_points_body, derive  # noqa: E402
+from arecibo_casadi.model.kinematics import rotation_matrix  # noqa: E402
+from arecibo_casadi.report.folders import file_done  # noqa: E402
 
 
 def _chains(modal, dq: np.ndarray) -> list[np.ndarray]:
@@ -175,7 +175,7 @@ def plot_network(eq):
     from matplotlib import colormaps
     from matplotlib.colors import Normalize
 
-    from .loads import group_index
+    from arecibo_casadi.model.loads import group_index
 
     cfg = eq.config
     d = derive(cfg)

@@ -19,7 +19,7 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
-from .errors import ConfigError
+from arecibo_casadi.errors import ConfigError
 
 
 def ensure_writable_dir(flag: str, path: str | Path) -> Path:
@@ -72,7 +72,7 @@ def write_report(folder, name: str, script: str, argv, run) -> int:
     the committed code still produces them. ``script`` and ``argv`` (``sys.argv[1:]`` when None) make the command
     recorded. A ConfigError (another writer holds the folder) is one line on stderr and exit 2.
     """
-    from .errors import ConfigError
+    from arecibo_casadi.errors import ConfigError
 
     command = " ".join(["python", script, *(sys.argv[1:] if argv is None else argv)])
     folder = Path(folder)
@@ -111,7 +111,7 @@ _active: dict = {"writer": None}
 
 def file_done(path: str | Path) -> None:
     """Called by the writers after each file is complete: recorded, and a Ctrl-C held meanwhile is raised now
-    (:class:`~arecibo_casadi.interrupt.WriteInterrupted`, naming the complete files)."""
+    (:class:`~arecibo_casadi.infra.interrupt.WriteInterrupted`, naming the complete files)."""
     writer = _active["writer"]
     if writer is not None:
         writer.done(Path(path))
@@ -121,7 +121,7 @@ class RunFolder:
     """A command's ``--out`` folder while it is written.
 
     A Ctrl-C is held until the file being written is complete (:func:`file_done`), then raised as
-    :class:`~arecibo_casadi.interrupt.WriteInterrupted` with the complete files named. On success the files of an
+    :class:`~arecibo_casadi.infra.interrupt.WriteInterrupted` with the complete files named. On success the files of an
     earlier run that this one did not write again (``timeseries.csv`` beside a new ``timeseries.parquet``) are
     removed, the manifest is written, and one line on ``stream`` says what was written and removed.
     """
@@ -140,7 +140,7 @@ class RunFolder:
         if name not in self.written:
             self.written.append(name)
         if self._interrupted:
-            from .interrupt import WriteInterrupted
+            from arecibo_casadi.infra.interrupt import WriteInterrupted
 
             raise WriteInterrupted(self.folder, self.written)
 
@@ -167,7 +167,7 @@ class RunFolder:
         if self._previous is not None:
             signal.signal(signal.SIGINT, self._previous)
         if exc_type is None and self._interrupted:
-            from .interrupt import WriteInterrupted
+            from arecibo_casadi.infra.interrupt import WriteInterrupted
 
             raise WriteInterrupted(self.folder, self.written)
         if exc_type is None:
@@ -299,7 +299,7 @@ class ReportFolder:
             if target.is_file() and self.folder.resolve() in target.resolve().parents:
                 target.unlink()
                 self.removed.append(rel)
-        from .provenance import code_fingerprint, library_versions
+        from arecibo_casadi.infra.provenance import code_fingerprint, library_versions
 
         finished = datetime.now(timezone.utc).isoformat(timespec="seconds")
         versions = library_versions()
@@ -350,7 +350,7 @@ def study_status(folder: Path, names) -> list[dict]:
 
     ``names`` first, then every other writer with a manifest in ``folder`` (the scripts under ``studies/`` and
     ``benchmarks/`` write their reports through :class:`ReportFolder` too)."""
-    from .provenance import code_fingerprint
+    from arecibo_casadi.infra.provenance import code_fingerprint
 
     current = code_fingerprint()
     rows = []

@@ -22,15 +22,15 @@ from pathlib import Path
 
 import tomllib
 
-from .config import AreciboConfig, TowerGeometry, flatten
-from .errors import ConfigError
+from arecibo_casadi.config.fields import AreciboConfig, TowerGeometry, flatten
+from arecibo_casadi.errors import ConfigError
 
 SECTIONS = ("cables", "towers", "platform", "aero", "network")
 
 
 def valid_keys() -> list[str]:
     """Every dotted name a file may set."""
-    from .sweep import config_columns
+    from arecibo_casadi.sweep import config_columns
 
     return sorted(set(config_columns()) | {"preset", "towers.rigid"} - {"name"})
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .errors import ConfigError
+from arecibo_casadi.errors import ConfigError
 
 MAX_SAMPLES = 2_000_000
 MAX_MEMORY_BYTES = 4 * 1024**3
@@ -59,7 +59,7 @@ _MODAL_S_PER_N3 = 5.0e-9
 
 def n_states(config) -> int:
     """Length of x = [q; v] of ``config``'s real structure (chains, tiedowns, elements), from its state layout."""
-    from .model.assemble import structure_of
+    from arecibo_casadi.model.assemble import structure_of
 
     return structure_of(config).state_layout.nx
 

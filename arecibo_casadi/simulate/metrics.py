@@ -15,7 +15,7 @@ Metrics, per output time (units in the names):
   at second order in the element length; a network of other chains names them by chain
   (``tower_top_tension_t1_aux_a_n``);
 * ``tension_per_real_cable_<group>_N`` and ``utilisation_<group>`` of every cable group
-  (:mod:`arecibo_casadi.loads`: ``t3_main``, ``t3_aux``, ``t1_tiedown``), and
+  (:mod:`arecibo_casadi.model.loads`: ``t3_main``, ``t3_aux``, ``t1_tiedown``), and
   ``max_utilisation`` over all of them; ``tiedown_tension_<corner>_N`` for each tiedown group;
 * ``tower_deflection_t1_m`` ...: tower-top motion relative to the zero-wind
   equilibrium, positive toward the centre (section 6.3);
@@ -39,7 +39,7 @@ import numpy as np
 if TYPE_CHECKING:
     import pandas as pd  # imported where used: pandas costs 0.26 s of every command's start-up
 
-from .model.assemble import Structure, build_system
+from arecibo_casadi.model.assemble import Structure, build_system
 
 TOWERS = ("t1", "t2", "t3")
 
@@ -74,12 +74,12 @@ def time_series(
 
     ``reference`` is the zero-wind :class:`~arecibo_casadi.equilibrium.Equilibrium` that
     defines the focal plane and the tower-top rest positions. ``p`` is the parameter vector, or one column per
-    time (a failure run, :mod:`arecibo_casadi.failure`); ``area_scale`` (chains, n) is then each chain's
+    time (a failure run, :mod:`arecibo_casadi.simulate.failure`); ``area_scale`` (chains, n) is then each chain's
     remaining area fraction, by which a surviving real cable's share of its chain's force grows. ``config`` names
     the network's cable groups (default the reference's configuration).
     """
-    from .geometry import derive
-    from .loads import group_index
+    from arecibo_casadi.model.geometry import derive
+    from arecibo_casadi.model.loads import group_index
 
     config = reference.config if config is None else config
     lay = structure.state_layout

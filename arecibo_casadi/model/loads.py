@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .config import AreciboConfig
-from .geometry import derive
+from arecibo_casadi.config.fields import AreciboConfig
+from arecibo_casadi.model.geometry import derive
 
 
 def _strength(config: AreciboConfig, kind: str) -> float:

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from .config import INCH_M, AreciboConfig
-from .errors import ConfigError
+from arecibo_casadi.config.fields import INCH_M, AreciboConfig
+from arecibo_casadi.errors import ConfigError
 
 
 def original() -> AreciboConfig:

@@ -38,7 +38,7 @@ JACK_CAPACITY_N = 60 * 2000 * 4.4482216152605
 
 
 def cable_warnings(groups: list[dict], when: str = "") -> list[str]:
-    """One warning per cable group (:mod:`arecibo_casadi.loads`) whose real cable exceeds its breaking strength."""
+    """One warning per cable group (:mod:`~arecibo_casadi.model.loads`) with a real cable above its strength."""
     out = []
     for g in groups:
         t, strength = g["tension_per_real_cable_n"], g["breaking_strength_n"]

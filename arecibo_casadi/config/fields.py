@@ -3,7 +3,7 @@
 Every field name carries its unit. Validation runs in ``__post_init__`` and
 raises :class:`~arecibo_casadi.errors.ConfigError` naming the field and its
 valid range, before any CasADi graph is built. Thesis units (inches, tons) are
-converted in :mod:`arecibo_casadi.presets` only.
+converted in :mod:`arecibo_casadi.config.presets` only.
 
 Structural fields (``n_elements``, ``gregorian``, ``tower_top_model``,
 ``cable_drag_law``, ``cable_drag_diameter``, ``k_eff_mode``, ``cables.damping_law``) change the
@@ -21,7 +21,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Literal
 
-from .errors import ConfigError
+from arecibo_casadi.errors import ConfigError
 
 INCH_M = 0.0254
 
@@ -279,7 +279,7 @@ class NetworkConfig:
     platform corner and one chain per auxiliary main (``cables.n_auxiliary``, at most 2) to the two platform sides
     that meet at that corner, ``aux_attach_fraction`` of the way along the side from the corner (thesis table 1.1).
     The chains, their unstretched lengths (``length_rule``) and their parameters are derived in
-    :func:`arecibo_casadi.geometry.cable_chains`; docs/model.md N26-N29 state every number's source.
+    :func:`arecibo_casadi.model.geometry.cable_chains`; docs/model.md N26-N29 state every number's source.
 
     ``removed`` names cables taken out, ``"T3:aux:1"`` (tower T1..T3, kind main/aux/tiedown, count).
     """
