@@ -503,7 +503,7 @@ def cmd_equilibrium(args) -> int:
 
 def _estimate_run(args, config, wind) -> None:
     """The size check of a time run (plain or failure) before anything is built."""
-    from arecibo_casadi.infra import budget
+    from arecibo_casadi.simulate import budget
 
     estimate = budget.simulation(
         config, args.duration, args.output_step, args.integrator, wind.turbulence is not None, wind.n_harmonics
@@ -512,7 +512,7 @@ def _estimate_run(args, config, wind) -> None:
 
 
 def _estimate(estimate, force: bool, hint: str) -> None:
-    from arecibo_casadi.infra import budget
+    from arecibo_casadi.simulate import budget
 
     budget.check(estimate, force, hint)
     if estimate.time_s > 10:
@@ -520,7 +520,7 @@ def _estimate(estimate, force: bool, hint: str) -> None:
 
 
 def cmd_settle(args) -> int:
-    from arecibo_casadi.infra import budget
+    from arecibo_casadi.simulate import budget
     from arecibo_casadi.simulate.settle import check_times, settle
 
     config = config_from_args(args)
@@ -583,9 +583,9 @@ def _print_mode_table(table) -> None:
 
 
 def cmd_modal(args) -> int:
-    from arecibo_casadi.infra import budget
     from arecibo_casadi.modal import modal_analysis
     from arecibo_casadi.report.folders import ensure_writable_dir
+    from arecibo_casadi.simulate import budget
 
     if args.modes < 1:
         raise ConfigError("--modes", args.modes, "an integer >= 1")

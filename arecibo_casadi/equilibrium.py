@@ -336,7 +336,7 @@ JACK_SCALE_N = 1.0e5
 
 
 @functools.lru_cache(maxsize=32)
-def _rootfinder(structure: Structure, tol: float, max_iter: int, height: bool = False) -> ca.Function:
+def rootfinder(structure: Structure, tol: float, max_iter: int, height: bool = False) -> ca.Function:
     system = build_system(structure)
     return ca.rootfinder(
         "equilibrium",
@@ -381,7 +381,7 @@ def _residual_norm(system: System, q: np.ndarray, wp: np.ndarray) -> float:
 
 
 def _newton(structure, system, q0, wp, tol, max_iter):
-    rf = _rootfinder(structure, tol, max_iter)
+    rf = rootfinder(structure, tol, max_iter)
     q = np.asarray(rf(q0, wp)).ravel()
     stats = rf.stats()
     iters = int(stats.get("iter_count", -1))
@@ -474,7 +474,7 @@ def _anchor_parameters(config: AreciboConfig) -> tuple[AreciboConfig, np.ndarray
             **counts,
         },
     )
-    return base, parameter_vector(base)
+    return base, model_parameters(base)
 
 
 def check_inputs(config, wind=None) -> None:
@@ -511,7 +511,7 @@ def solve_equilibrium(
     tol = effective_tolerance(config, tol)
     structure = structure_of(config)
     system = build_system(structure)
-    p = parameter_vector(config)
+    p = model_parameters(config)
     wp = np.concatenate([wind.vector(), p])
     calm = wind.speed_m_s == 0.0
 
@@ -584,7 +584,7 @@ def equilibrium_parameters(equilibrium: Equilibrium) -> np.ndarray:
     """The parameter vector an equilibrium holds at (the 'height' mode's solved jack tension included)."""
     if equilibrium.parameters is not None:
         return equilibrium.parameters
-    return parameter_vector(equilibrium.config)
+    return model_parameters(equilibrium.config)
 
 
 def height_target_m(config: AreciboConfig) -> float:
@@ -621,6 +621,20 @@ def _reference_height_m(config: AreciboConfig) -> float:
     return float(_reference_equilibrium(config).cm_position_m[2])
 
 
+def model_parameters(
+    config: AreciboConfig, *, extra_damping_per_s: float = 0.0, jack_tension_n: float | None = None
+) -> np.ndarray:
+    """The model parameter vector of ``config`` (:func:`~arecibo_casadi.model.parameters.parameter_vector`) with
+    the unstretched lengths of locked tiedowns resolved from the reference equilibrium
+    (:func:`locked_tiedown_lengths`). ``jack_tension_n`` replaces the set jack tension."""
+    lengths = None
+    if config.network.tiedowns == "locked" and derive(config).tiedowns:
+        lengths = locked_tiedown_lengths(config)
+    return parameter_vector(
+        config, extra_damping_per_s=extra_damping_per_s, jack_tension_n=jack_tension_n, tiedown_lengths_m=lengths
+    )
+
+
 def locked_tiedown_lengths(config: AreciboConfig) -> tuple[float, ...]:
     """Unstretched lengths of locked tiedowns (all cables of a corner), m (docs/model.md N28).
 
@@ -645,7 +659,7 @@ def _hold_height(config, structure, system, q, wp, tol, max_iter):
     """Solve q and the jack tension together so that the centre of mass sits at the target height."""
     index = structure.parameter_layout.index
     jack0 = float(wp[3 + index["jack_tension_n"]])
-    rf = _rootfinder(structure, tol, max_iter, height=True)
+    rf = rootfinder(structure, tol, max_iter, height=True)
     wpt = np.append(wp, height_target_m(config))
     z = np.asarray(rf(np.append(q, jack0 / JACK_SCALE_N), wpt)).ravel()
     iters = int(rf.stats().get("iter_count", -1))
@@ -666,13 +680,13 @@ def _hold_height(config, structure, system, q, wp, tol, max_iter):
             iterations=iters,
             detail=f"jack tension {jack:.4g} N at target {height_target_m(config):g} m",
         )
-    return z[:-1], parameter_vector(config, jack_tension_n=jack), jack, iters
+    return z[:-1], model_parameters(config, jack_tension_n=jack), jack, iters
 
 
 def _make_result(config, wind, system, q, p, res, iters, elapsed, reference, method, cont_steps) -> Equilibrium:
     lay = system.layout
     x = np.concatenate([q, np.zeros_like(q)])
-    out = system.outputs(x, wind.vector(), p)
+    out = system.outputs(x=x, w=wind.vector(), p=p)
     n = config.n_elements
     nc = lay.n_chains
     nodes = np.array([[q[lay.node(c, k)] for k in range(1, n)] for c in range(nc)]).reshape(nc, n - 1, 3)
@@ -684,12 +698,12 @@ def _make_result(config, wind, system, q, p, res, iters, elapsed, reference, met
         q=q,
         cm_position_m=cm,
         euler_rad=q[lay.euler].copy(),
-        tilt_rad=float(out[4]),
+        tilt_rad=float(out["tilt"]),
         node_positions_m=nodes,
-        attachment_points_m=np.asarray(out[3]).reshape(nc, 3),
-        tower_top_positions_m=np.asarray(out[1]).reshape(3, 3),
-        tower_top_deflection_m=np.asarray(out[0]).ravel(),
-        tensions_n=np.asarray(out[2]).reshape(nc, n),
+        attachment_points_m=np.asarray(out["attach_points"]).reshape(nc, 3),
+        tower_top_positions_m=np.asarray(out["tower_tops"]).reshape(3, 3),
+        tower_top_deflection_m=np.asarray(out["tower_deflection"]).ravel(),
+        tensions_n=np.asarray(out["tensions"]).reshape(nc, n),
         k_eff_per_tower_n_per_m=p[[system.parameters.index[f"k_eff_t{i}_n_per_m"] for i in (1, 2, 3)]],
         residual_norm=res,
         iterations=iters,
@@ -697,8 +711,8 @@ def _make_result(config, wind, system, q, p, res, iters, elapsed, reference, met
         reference_cm_m=np.asarray(ref_cm).copy(),
         method=method,
         continuation_steps=cont_steps,
-        tower_top_tension_n=np.asarray(out[7]).ravel(),
-        tiedown_tension_n=np.asarray(out[8]).ravel(),
+        tower_top_tension_n=np.asarray(out["tower_top_force"]).ravel(),
+        tiedown_tension_n=np.asarray(out["tiedown_tension"]).ravel(),
     )
 
 

@@ -35,12 +35,11 @@ import casadi as ca
 import numpy as np
 
 from arecibo_casadi.config.fields import AreciboConfig
-from arecibo_casadi.equilibrium import solve_equilibrium
+from arecibo_casadi.equilibrium import model_parameters, solve_equilibrium
 from arecibo_casadi.errors import ConfigError, ConvergenceError
 from arecibo_casadi.model import kinematics
 from arecibo_casadi.model.assemble import Structure, build_system, structure_of
 from arecibo_casadi.model.loads import chain_shares
-from arecibo_casadi.model.parameters import parameter_vector
 from arecibo_casadi.model.wind import SteadyWind
 
 #: section 6.7.1: permissible tower-top deflection, 2 in
@@ -293,7 +292,7 @@ def optimise_attachment(
             np.radians(problem.directions_deg),
             [weight, e_ref, t_ref, cap],
             t_allow,
-            parameter_vector(config),
+            model_parameters(config),
         ]
     )
     per_direction = nq + n_tensions + 3 + 1 + 1  # residual, tensions, deflection change, tilt cap, epigraph
@@ -375,19 +374,19 @@ def objective_gradient(config: AreciboConfig, problem: AttachmentProblem, radius
     Used to check the derivatives against a finite difference of :func:`evaluate`.
     For the worst case, the derivative of the active direction's term.
     """
-    from arecibo_casadi.equilibrium import _rootfinder, effective_tolerance
+    from arecibo_casadi.equilibrium import effective_tolerance, rootfinder
 
     if references is None:
         references = reference_values(config, problem)
     e_ref, t_ref = references
     structure = structure_of(config)
     tol = effective_tolerance(config, 1e-10)
-    rf = _rootfinder(structure, tol, 60)
+    rf = rootfinder(structure, tol, 60)
     fn = _design_functions(structure)
     eq0, eqs, rows = _figures_at(config, problem, radius)
     r = ca.MX.sym("r")
     k = structure.parameter_layout.index["attach_radius_m"]
-    p = ca.MX(ca.DM(parameter_vector(config)))
+    p = ca.MX(ca.DM(model_parameters(config)))
     p = ca.vertcat(p[:k], r, p[k + 1 :])
     q0 = rf(ca.DM(eq0.q), ca.vertcat(ca.DM.zeros(3), p))
     terms = []

@@ -57,11 +57,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from arecibo_casadi.config.fields import TOP_LEVEL_CONFIG, config_columns
 from arecibo_casadi.errors import ConfigError
 from arecibo_casadi.infra.interrupt import (
     SweepInterrupted,  # defined there, where the CLI catches it without importing pandas
 )
-from arecibo_casadi.report.folders import peak_rss_mb
+from arecibo_casadi.infra.process import peak_rss_mb
 
 RUN_COLUMNS = {
     "preset": "original",
@@ -79,7 +80,6 @@ RUN_COLUMNS = {
     "integrator": "rk4",
     "jit": False,
 }
-TOP_LEVEL_CONFIG = {"n_elements", "tower_radius_m", "tower_top_z_m", "tower_top_model", "gravity_m_s2"}
 #: labels carried through a sweep untouched (also any column starting with ``meta.``)
 META_COLUMNS = ("label", "test", "variable", "case", "group", "note")
 #: columns whose values must be whole numbers
@@ -236,21 +236,6 @@ def _config(spec: dict):
         raise
 
 
-def config_columns() -> list[str]:
-    """Every configuration field a case table may set (dotted names)."""
-    import dataclasses
-
-    from arecibo_casadi.config.presets import original
-
-    cfg = original()
-    names = sorted(TOP_LEVEL_CONFIG)
-    for f in dataclasses.fields(cfg):
-        sub = getattr(cfg, f.name)
-        if dataclasses.is_dataclass(sub):
-            names += [f"{f.name}.{g.name}" for g in dataclasses.fields(sub)]
-    return names
-
-
 def _is_meta(column: str) -> bool:
     return column in META_COLUMNS or column.startswith("meta.")
 
@@ -316,11 +301,11 @@ def _given(row: dict, column: str) -> bool:
 def _check_run(spec: dict, row: dict | None = None) -> None:
     """The run columns a case's simulation would refuse, or in which a value would do nothing, refused before any
     case runs (the same rules as the command line's flags), and a case above the size limits
-    (:mod:`~arecibo_casadi.infra.budget`)."""
-    from arecibo_casadi.infra import budget
+    (:mod:`~arecibo_casadi.simulate.budget`)."""
     from arecibo_casadi.model.wind import SteadyWind, Turbulence
-    from arecibo_casadi.simulate import _n_outputs
+    from arecibo_casadi.simulate import budget
     from arecibo_casadi.simulate.integrators import SolverOptions, get_backend
+    from arecibo_casadi.simulate.run import output_steps
 
     row = row if row is not None else {}
     for col in NUMBER_COLUMNS:
@@ -364,7 +349,7 @@ def _check_run(spec: dict, row: dict | None = None) -> None:
     backend = get_backend(str(spec["integrator"]))
     if not spec["dynamic"]:
         return
-    _n_outputs(float(spec["duration_s"]), float(spec["output_step_s"]))
+    output_steps(float(spec["duration_s"]), float(spec["output_step_s"]))
     if spec["jit"]:
         backend.check_options(SolverOptions(jit=True), float(spec["output_step_s"]))
     config = _config(spec)

@@ -91,7 +91,7 @@ GOAL_CANDIDATE = "radau5-adaptive jit=True"
 _PEAK_RSS = """
 import json, sys
 from arecibo_casadi import SteadyWind, original, simulate
-from arecibo_casadi.report.folders import peak_rss_mb
+from arecibo_casadi.infra.process import peak_rss_mb
 cfg = original().replace(n_elements=int(sys.argv[1]))
 before = peak_rss_mb()
 sim = simulate(cfg, SteadyWind(speed_m_s=10.0), 70.0, integrator=sys.argv[2], jit=sys.argv[3] == "1")
@@ -343,15 +343,15 @@ def compiled_rhs_us(config, eq) -> float:
     casadi.external too, so here -fno-semantic-interposition lets the compiler call them directly instead."""
     import casadi as ca
 
+    from arecibo_casadi.equilibrium import model_parameters
     from arecibo_casadi.infra.jit import compiled_function
     from arecibo_casadi.model.assemble import structure_of
-    from arecibo_casadi.model.parameters import parameter_vector
     from arecibo_casadi.model.wind import Ramp, WindField
     from arecibo_casadi.simulate.problem import ProblemShape, build_problem
 
     prob = build_problem(ProblemShape(structure_of(config), 0))
     field = WindField(mean=WIND, ramp=Ramp())
-    P = prob.parameters(eq.state, 0.0, field.parameters(), parameter_vector(config))
+    P = prob.parameters(eq.state, 0.0, field.parameters(), model_parameters(config))
     rhs = ca.Function("rhs_floor", [prob.z, prob.t, prob.P], [prob.ode_expr])
     f = compiled_function(rhs, "-O1", "-fno-semantic-interposition")
     batch = f.map(FLOOR_BATCH, "serial")

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from arecibo_casadi import cli, original, solve_equilibrium, upgraded
+from arecibo_casadi.equilibrium import model_parameters
 from arecibo_casadi.errors import ConfigError
 from arecibo_casadi.model.assemble import system_for
-from arecibo_casadi.model.parameters import parameter_vector
 from arecibo_casadi.model.wind import SteadyWind, WindField
 from arecibo_casadi.simulate import simulate
 from arecibo_casadi.simulate.failure import (
@@ -42,7 +42,7 @@ def _energy(run):
     for k, t in taken.items():
         events[k] = [t, run.stats["rupture_s"], slots[k].area_fraction, slots[k].drag_fraction, 0.0]
     shape = ProblemShape(system.structure, 0, tuple(s.chain for s in slots))
-    pm = _parameter_columns(None, parameter_vector(cfg), events, run.times_s, shape)
+    pm = _parameter_columns(None, model_parameters(cfg), events, run.times_s, shape)
     return np.array([sum(float(v) for v in system.energy(run.states[:, i], pm[:, i])) for i in range(len(run.times_s))])
 
 

@@ -21,9 +21,9 @@ def store(tmp_path, monkeypatch):
 def _evaluate(system, seed=0):
     rng = np.random.default_rng(seed)
     structure = system.structure
-    from arecibo_casadi.model.parameters import parameter_vector
+    from arecibo_casadi.equilibrium import model_parameters
 
-    p = parameter_vector(original())
+    p = model_parameters(original())
     x = rng.normal(size=structure.state_layout.nx)
     w = rng.normal(size=3)
     return np.asarray(system.rhs(x, w, p)).ravel(), np.asarray(system.outputs(x, w, p)[2]).ravel()

@@ -7,11 +7,12 @@ import numpy as np
 import pytest
 
 from arecibo_casadi import SteadyWind, original, solve_equilibrium
+from arecibo_casadi.equilibrium import model_parameters
 from arecibo_casadi.modal import linearisation_function, modal_analysis
 from arecibo_casadi.model.assemble import build_system, structure_of
 from arecibo_casadi.model.geometry import derive
-from arecibo_casadi.model.parameters import parameter_vector
-from arecibo_casadi.simulate.settle import _chunk_integrator
+from arecibo_casadi.model.wind import CALM
+from arecibo_casadi.simulate import simulate
 
 
 @pytest.fixture(scope="module")
@@ -59,7 +60,7 @@ def test_casadi_jacobian_matches_central_differences(modes_original):
     """The exact Jacobian against central differences at two step sizes: same frequencies."""
     config = original()
     system = build_system(structure_of(config))
-    p = parameter_vector(config)
+    p = model_parameters(config)
     x0 = modes_original.equilibrium.state
     a_exact = modes_original.jacobian
     lo = np.sort(np.abs(np.linalg.eigvals(a_exact)))
@@ -157,8 +158,9 @@ def test_free_decay_oscillates_at_modal_frequency(modes_original, mode_name, coo
     x0 = m.perturbed_state(k, 0.01)
     duration, dt = 120.0, 0.05
     config = m.config
-    integ = _chunk_integrator(structure_of(config), duration, int(duration / dt), 1e-9, 1e-9)
-    xs = np.asarray(integ(x0=x0, p=np.concatenate([np.zeros(3), parameter_vector(config)]))["xf"])
+    # the run loop every time-domain run uses, from the perturbed state, in calm air
+    run = simulate(config, CALM, duration, output_step_s=dt, x0=x0, rtol=1e-9, atol=1e-9)
+    xs = run.states[:, 1:]
     lay = m.layout
     index = {"cm_z": lay.cm.start + 2, "theta": lay.euler.start + 1}[coordinate]
     measured = _peak_frequency(xs[index], dt)

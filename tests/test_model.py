@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from arecibo_casadi import original, solve_equilibrium, upgraded
+from arecibo_casadi.equilibrium import model_parameters
 from arecibo_casadi.model.assemble import system_for
-from arecibo_casadi.model.parameters import parameter_vector
 from arecibo_casadi.model.state import StateLayout
 
 
@@ -17,7 +17,7 @@ def test_state_length_matches_eq_2_3():
 
 def test_equilibrium_is_a_fixed_point_of_the_rhs(eq_original):
     sys_ = system_for(original())
-    xdot = np.asarray(sys_.rhs(eq_original.state, np.zeros(3), parameter_vector(original()))).ravel()
+    xdot = np.asarray(sys_.rhs(eq_original.state, np.zeros(3), model_parameters(original()))).ravel()
     assert np.max(np.abs(xdot)) < 1e-7
 
 
@@ -26,7 +26,7 @@ def test_jacobian_at_rest_is_finite():
     eq = solve_equilibrium(original())
     sys_ = system_for(original())
     x = ca.SX.sym("x", sys_.nx)
-    jac = ca.Function("j", [x], [ca.jacobian(sys_.rhs(x, np.zeros(3), parameter_vector(original())), x)])
+    jac = ca.Function("j", [x], [ca.jacobian(sys_.rhs(x, np.zeros(3), model_parameters(original())), x)])
     j = np.asarray(jac(eq.state))
     assert np.all(np.isfinite(j))
 
@@ -48,7 +48,7 @@ def test_one_graph_serves_every_configuration_of_a_structure():
         e1 = eq_b.node_positions_m[c, 0] - eq_b.tower_top_positions_m[c]
         held += eq_b.tensions_n[c, 0] * (-e1[2] / np.linalg.norm(e1)) + 0.5 * element_mass * 9.81
     assert held == pytest.approx(weight, rel=1e-9)
-    out = system_for(a).outputs(eq_b.state, np.zeros(3), parameter_vector(b))
+    out = system_for(a).outputs(eq_b.state, np.zeros(3), model_parameters(b))
     assert np.asarray(out[5]).ravel() == pytest.approx([element_mass] * 3, rel=1e-12)
     assert float(np.sum(np.asarray(out[7]))) == pytest.approx(float(np.sum(eq_b.tower_top_tension_n)), rel=1e-12)
 
@@ -58,7 +58,7 @@ def test_mechanical_energy_never_grows_without_wind(seed):
     """dE/dt = grad E . f <= 0 at perturbed states (exact tower-top balance, which is conservative)."""
     cfg = original().replace(tower_top_model="exact")
     sys_ = system_for(cfg)
-    p = parameter_vector(cfg)
+    p = model_parameters(cfg)
     eq = solve_equilibrium(cfg)
     x = ca.SX.sym("x", sys_.nx)
     kin, pot = sys_.energy(x, p)
@@ -78,7 +78,7 @@ def test_derivative_with_respect_to_a_parameter_matches_finite_difference():
     """Sensitivity of the equilibrium height to the platform mass by the implicit function theorem."""
     cfg = original()
     sys_ = system_for(cfg)
-    p = parameter_vector(cfg)
+    p = model_parameters(cfg)
     eq = solve_equilibrium(cfg)
     q = ca.SX.sym("q", sys_.nq)
     wp = ca.SX.sym("wp", 3 + p.size)
@@ -99,7 +99,7 @@ def test_graph_masses_match_the_derived_numbers(eq_original):
     from arecibo_casadi.model.geometry import derive
 
     cfg = original()
-    out = system_for(cfg).outputs(eq_original.state, np.zeros(3), parameter_vector(cfg))
+    out = system_for(cfg).outputs(eq_original.state, np.zeros(3), model_parameters(cfg))
     d = derive(cfg)
     assert np.asarray(out[5]).ravel() == pytest.approx([d.element_mass_kg] * 3, rel=1e-14)
     assert float(out[6]) == pytest.approx(cfg.platform.mass_kg + 1.5 * d.element_mass_kg, rel=1e-14)

@@ -20,7 +20,7 @@ import pytest
 
 from arecibo_casadi import cli
 from arecibo_casadi.config.presets import get_preset, original, upgraded, upgraded_as_built
-from arecibo_casadi.equilibrium import locked_tiedown_lengths, solve_equilibrium
+from arecibo_casadi.equilibrium import locked_tiedown_lengths, model_parameters, solve_equilibrium
 from arecibo_casadi.model.assemble import Structure, build_system, structure_of
 from arecibo_casadi.model.geometry import cable_chains, derive
 from arecibo_casadi.model.kinematics import rotation_matrix
@@ -106,7 +106,7 @@ def _balance(eq):
     """(residual force / weight, residual moment / (weight x radius)) of the whole hanging system at rest."""
     cfg = eq.config
     system = build_system(structure_of(cfg))
-    p = eq.parameters if eq.parameters is not None else parameter_vector(cfg)
+    p = eq.parameters if eq.parameters is not None else model_parameters(cfg)
     out = system.outputs(eq.state, np.zeros(3), p)
     d = derive(cfg)
     g = np.array([0.0, 0.0, -cfg.gravity_m_s2])
@@ -215,7 +215,7 @@ def test_locked_tiedowns_add_their_axial_stiffness_to_the_heave():
     for cfg in (locked, constant):
         system = build_system(structure_of(cfg))
         q = ca.SX.sym("q", system.nq)
-        fz = system.forces(q, ca.DM.zeros(system.nq), ca.DM.zeros(3), parameter_vector(cfg))[1][2]
+        fz = system.forces(q, ca.DM.zeros(system.nq), ca.DM.zeros(3), model_parameters(cfg))[1][2]
         jac = ca.Function("j", [q], [ca.jacobian(fz, q)])
         stiff.append(-float(jac(eq.q)[system.layout.cm.start + 2]))
     lengths = locked_tiedown_lengths(locked)
@@ -266,7 +266,7 @@ def test_temperature_response_is_linear_and_equals_the_implicit_function_derivat
     r = system.static_residual(q, wp)
     jq = ca.Function("jq", [q, wp], [ca.jacobian(r, q)])
     jp = ca.Function("jp", [q, wp], [ca.jacobian(r, wp)])
-    wp0 = np.concatenate([np.zeros(3), parameter_vector(cfg)])
+    wp0 = np.concatenate([np.zeros(3), model_parameters(cfg)])
     col = 3 + structure.parameter_layout.index["thermal_strain"]
     dq = -np.linalg.solve(np.asarray(jq(eq.q, wp0)), np.asarray(jp(eq.q, wp0))[:, col])
     dz_dt = dq[system.layout.cm.start + 2] * cfg.network.thermal_expansion_per_k

@@ -139,7 +139,7 @@ def test_item7_bdf_above_order_5_is_refused_up_front(capsys):
 
 
 def test_item8_estimates_come_from_the_real_structure_and_integrator():
-    from arecibo_casadi.infra import budget
+    from arecibo_casadi.simulate import budget
 
     lumped, built = (
         budget.simulation(original(), 70, 0.1, "cvodes-bdf", False),

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from arecibo_casadi import SteadyWind, original, solve_equilibrium
+from arecibo_casadi.equilibrium import model_parameters
 from arecibo_casadi.errors import ConfigError, IntegrationError
 from arecibo_casadi.model.assemble import system_for
-from arecibo_casadi.model.parameters import parameter_vector
 from arecibo_casadi.model.wind import Ramp, Turbulence, WindField
 from arecibo_casadi.simulate import INDICATOR_METRICS, simulate
 
@@ -44,7 +44,7 @@ def test_released_perturbation_decays_energy_never_grows():
     x0[lay.euler.start + 1] += 1e-4  # and a pitch
     sim = simulate(config, SteadyWind(), 30.0, integrator="cvodes-bdf", rtol=1e-10, atol=1e-12, x0=x0, reference=eq)
     energy = system_for(config).energy.map(sim.states.shape[1])
-    ke, pe = (np.asarray(e).ravel() for e in energy(sim.states, parameter_vector(config)))
+    ke, pe = (np.asarray(e).ravel() for e in energy(sim.states, model_parameters(config)))
     total = ke + pe
     scale = ke.max()
     assert np.all(np.diff(total) <= 1e-6 * scale)

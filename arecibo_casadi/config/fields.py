@@ -26,7 +26,7 @@ from arecibo_casadi.errors import ConfigError
 INCH_M = 0.0254
 
 
-def _check_range(name: str, value: float, lo: float | None, hi: float | None, *, lo_open=True, hi_open=False):
+def check_range(name: str, value: float, lo: float | None, hi: float | None, *, lo_open=True, hi_open=False):
     """Raise ConfigError unless lo < value <= hi (open/closed as given); NaN is always invalid."""
     ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
     if ok and lo is not None:
@@ -76,14 +76,14 @@ class CableConfig:
 
     def __post_init__(self):
         _check_int("cables.n_per_tower", self.n_per_tower, 1, 50)
-        _check_range("cables.diameter_m", self.diameter_m, 0.0, 1.0)
+        check_range("cables.diameter_m", self.diameter_m, 0.0, 1.0)
         _check_int("cables.n_auxiliary", self.n_auxiliary, 0, 50)
-        _check_range("cables.auxiliary_diameter_m", self.auxiliary_diameter_m, 0.0, 1.0)
-        _check_range("cables.density_kg_m3", self.density_kg_m3, 0.0, 1.0e5)
-        _check_range("cables.youngs_modulus_pa", self.youngs_modulus_pa, 1.0e6, 1.0e13)
-        _check_range("cables.damping_ratio", self.damping_ratio, 0.0, 1.0, lo_open=False)
-        _check_range("cables.drag_coefficient", self.drag_coefficient, 0.0, 10.0, lo_open=False)
-        _check_range("cables.breaking_strength_n", self.breaking_strength_n, 0.0, None)
+        check_range("cables.auxiliary_diameter_m", self.auxiliary_diameter_m, 0.0, 1.0)
+        check_range("cables.density_kg_m3", self.density_kg_m3, 0.0, 1.0e5)
+        check_range("cables.youngs_modulus_pa", self.youngs_modulus_pa, 1.0e6, 1.0e13)
+        check_range("cables.damping_ratio", self.damping_ratio, 0.0, 1.0, lo_open=False)
+        check_range("cables.drag_coefficient", self.drag_coefficient, 0.0, 10.0, lo_open=False)
+        check_range("cables.breaking_strength_n", self.breaking_strength_n, 0.0, None)
         _check_choice("cables.damping_law", self.damping_law, ("thesis", "material", "literal"))
 
     @property
@@ -117,11 +117,11 @@ class TowerGeometry:
     backstay_angle_deg: float
 
     def __post_init__(self):
-        _check_range(f"towers.{self.name}.height_m", self.height_m, 0.0, 1000.0)
-        _check_range(f"towers.{self.name}.anchorage_radius_m", self.anchorage_radius_m, 0.0, 1000.0)
-        _check_range(f"towers.{self.name}.backstay_drop_m", self.backstay_drop_m, 0.0, 1000.0)
-        _check_range(f"towers.{self.name}.backstay_length_m", self.backstay_length_m, 0.0, 2000.0)
-        _check_range(f"towers.{self.name}.backstay_angle_deg", self.backstay_angle_deg, 0.0, 90.0, hi_open=True)
+        check_range(f"towers.{self.name}.height_m", self.height_m, 0.0, 1000.0)
+        check_range(f"towers.{self.name}.anchorage_radius_m", self.anchorage_radius_m, 0.0, 1000.0)
+        check_range(f"towers.{self.name}.backstay_drop_m", self.backstay_drop_m, 0.0, 1000.0)
+        check_range(f"towers.{self.name}.backstay_length_m", self.backstay_length_m, 0.0, 2000.0)
+        check_range(f"towers.{self.name}.backstay_angle_deg", self.backstay_angle_deg, 0.0, 90.0, hi_open=True)
 
 
 #: Table 4.1. T1 (+X), T2 (120 deg), T3 (240 deg) are taken as T12, T8, T4
@@ -180,20 +180,20 @@ class TowerConfig:
     def __post_init__(self):
         if len(self.geometry) != 3:
             raise ConfigError("towers.geometry", len(self.geometry), "exactly 3 towers")
-        _check_range("towers.section_h_m", self.section_h_m, 0.0, 100.0)
-        _check_range("towers.section_b_m", self.section_b_m, 0.0, 100.0)
-        _check_range("towers.second_moment_m4", self.second_moment_m4, 0.0, 1.0e4)
-        _check_range("towers.concrete_modulus_pa", self.concrete_modulus_pa, 0.0, 1.0e13)
+        check_range("towers.section_h_m", self.section_h_m, 0.0, 100.0)
+        check_range("towers.section_b_m", self.section_b_m, 0.0, 100.0)
+        check_range("towers.second_moment_m4", self.second_moment_m4, 0.0, 1.0e4)
+        check_range("towers.concrete_modulus_pa", self.concrete_modulus_pa, 0.0, 1.0e13)
         _check_int("towers.n_backstay", self.n_backstay, 0, 100)
-        _check_range("towers.backstay_diameter_m", self.backstay_diameter_m, 0.0, 1.0)
+        check_range("towers.backstay_diameter_m", self.backstay_diameter_m, 0.0, 1.0)
         _check_int("towers.n_auxiliary_backstay", self.n_auxiliary_backstay, 0, 100)
-        _check_range("towers.auxiliary_backstay_diameter_m", self.auxiliary_backstay_diameter_m, 0.0, 1.0)
-        _check_range("towers.backstay_modulus_pa", self.backstay_modulus_pa, 0.0, 1.0e13)
+        check_range("towers.auxiliary_backstay_diameter_m", self.auxiliary_backstay_diameter_m, 0.0, 1.0)
+        check_range("towers.backstay_modulus_pa", self.backstay_modulus_pa, 0.0, 1.0e13)
         _check_choice("towers.k_eff_mode", self.k_eff_mode, ("average", "per_tower"))
         if self.k_eff_n_per_m is not None and not (
             isinstance(self.k_eff_n_per_m, (int, float)) and self.k_eff_n_per_m == math.inf
         ):
-            _check_range("towers.k_eff_n_per_m", self.k_eff_n_per_m, 1.0e3, 1.0e20)
+            check_range("towers.k_eff_n_per_m", self.k_eff_n_per_m, 1.0e3, 1.0e20)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -213,16 +213,16 @@ class PlatformConfig:
     inertia_kg_m2: tuple[float, float, float] | None = None
 
     def __post_init__(self):
-        _check_range("platform.mass_kg", self.mass_kg, 0.0, 1.0e8)
-        _check_range("platform.side_m", self.side_m, 0.0, 1000.0)
-        _check_range("platform.triangle_height_m", self.triangle_height_m, 0.0, 1000.0)
-        _check_range("platform.depth_m", self.depth_m, 0.0, 1000.0)
-        _check_range("platform.attach_radius_m", self.attach_radius_m, 0.0, 2000.0)
+        check_range("platform.mass_kg", self.mass_kg, 0.0, 1.0e8)
+        check_range("platform.side_m", self.side_m, 0.0, 1000.0)
+        check_range("platform.triangle_height_m", self.triangle_height_m, 0.0, 1000.0)
+        check_range("platform.depth_m", self.depth_m, 0.0, 1000.0)
+        check_range("platform.attach_radius_m", self.attach_radius_m, 0.0, 2000.0)
         if self.inertia_kg_m2 is not None:
             if len(self.inertia_kg_m2) != 3:
                 raise ConfigError("platform.inertia_kg_m2", self.inertia_kg_m2, "(Ixx, Iyy, Izz)")
             for axis, value in zip("xyz", self.inertia_kg_m2, strict=True):
-                _check_range(f"platform.inertia_kg_m2[{axis}]", value, 0.0, 1.0e14)
+                check_range(f"platform.inertia_kg_m2[{axis}]", value, 0.0, 1.0e14)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -248,18 +248,18 @@ class AeroConfig:
     speed_regularisation_m_s: float = 1.0e-3
 
     def __post_init__(self):
-        _check_range("aero.air_density_kg_m3", self.air_density_kg_m3, 0.0, 100.0, lo_open=False)
-        _check_range("aero.kinematic_viscosity_m2_s", self.kinematic_viscosity_m2_s, 0.0, 1.0)
-        _check_range("aero.cd_side", self.cd_side, 0.0, 10.0, lo_open=False)
-        _check_range("aero.area_side_m2", self.area_side_m2, 0.0, 1.0e5, lo_open=False)
-        _check_range("aero.cd_top", self.cd_top, 0.0, 10.0, lo_open=False)
-        _check_range("aero.area_top_m2", self.area_top_m2, 0.0, 1.0e5, lo_open=False)
+        check_range("aero.air_density_kg_m3", self.air_density_kg_m3, 0.0, 100.0, lo_open=False)
+        check_range("aero.kinematic_viscosity_m2_s", self.kinematic_viscosity_m2_s, 0.0, 1.0)
+        check_range("aero.cd_side", self.cd_side, 0.0, 10.0, lo_open=False)
+        check_range("aero.area_side_m2", self.area_side_m2, 0.0, 1.0e5, lo_open=False)
+        check_range("aero.cd_top", self.cd_top, 0.0, 10.0, lo_open=False)
+        check_range("aero.area_top_m2", self.area_top_m2, 0.0, 1.0e5, lo_open=False)
         if not isinstance(self.gregorian, bool):
             raise ConfigError("aero.gregorian", self.gregorian, "True or False")
-        _check_range("aero.gregorian_diameter_m", self.gregorian_diameter_m, 0.0, 1000.0)
+        check_range("aero.gregorian_diameter_m", self.gregorian_diameter_m, 0.0, 1000.0)
         _check_choice("aero.cable_drag_law", self.cable_drag_law, ("ablow_schechter", "cross_flow"))
         _check_choice("aero.cable_drag_diameter", self.cable_drag_diameter, ("single", "all", "equivalent"))
-        _check_range("aero.speed_regularisation_m_s", self.speed_regularisation_m_s, 0.0, 1.0)
+        check_range("aero.speed_regularisation_m_s", self.speed_regularisation_m_s, 0.0, 1.0)
 
 
 #: how the tiedown jacks act (docs/model.md N26)
@@ -320,35 +320,35 @@ class NetworkConfig:
 
     def __post_init__(self):
         _check_choice("network.layout", self.layout, ("lumped", "as_built"))
-        _check_range("network.aux_attach_fraction", self.aux_attach_fraction, 0.0, 1.0, hi_open=True)
+        check_range("network.aux_attach_fraction", self.aux_attach_fraction, 0.0, 1.0, hi_open=True)
         _check_choice("network.length_rule", self.length_rule, ("plan_distance", "equal_strain"))
-        _check_range("network.reference_cm_z_m", self.reference_cm_z_m, 0.0, 2000.0)
+        check_range("network.reference_cm_z_m", self.reference_cm_z_m, 0.0, 2000.0)
         if not isinstance(self.length_overrides, tuple):
             raise ConfigError("network.length_overrides", self.length_overrides, "a tuple of (chain name, length)")
         for item in self.length_overrides:
             if not (isinstance(item, tuple) and len(item) == 2 and isinstance(item[0], str)):
                 raise ConfigError("network.length_overrides", item, "(chain name, unstretched length in m)")
-            _check_range(f"network.length_overrides[{item[0]}]", item[1], 0.0, 5000.0)
+            check_range(f"network.length_overrides[{item[0]}]", item[1], 0.0, 5000.0)
         if not (isinstance(self.removed, tuple) and all(isinstance(r, str) for r in self.removed)):
             raise ConfigError("network.removed", self.removed, "a tuple of 'TOWER:KIND:COUNT' strings")
         for r in self.removed:
             parse_removal(r)
         _check_choice("network.tiedowns", self.tiedowns, TIEDOWN_MODES)
         _check_int("network.tiedowns_per_corner", self.tiedowns_per_corner, 1, 10)
-        _check_range("network.tiedown_diameter_m", self.tiedown_diameter_m, 0.0, 1.0)
-        _check_range("network.tiedown_tension_n", self.tiedown_tension_n, 0.0, 1.0e7, lo_open=False)
-        _check_range("network.tiedown_anchor_z_m", self.tiedown_anchor_z_m, -500.0, 500.0)
-        _check_range("network.tiedown_breaking_strength_n", self.tiedown_breaking_strength_n, 0.0, None)
+        check_range("network.tiedown_diameter_m", self.tiedown_diameter_m, 0.0, 1.0)
+        check_range("network.tiedown_tension_n", self.tiedown_tension_n, 0.0, 1.0e7, lo_open=False)
+        check_range("network.tiedown_anchor_z_m", self.tiedown_anchor_z_m, -500.0, 500.0)
+        check_range("network.tiedown_breaking_strength_n", self.tiedown_breaking_strength_n, 0.0, None)
         if self.height_target_z_m is not None:
-            _check_range("network.height_target_z_m", self.height_target_z_m, 0.0, 2000.0)
+            check_range("network.height_target_z_m", self.height_target_z_m, 0.0, 2000.0)
         lo, hi = TEMPERATURE_RANGE_K
-        _check_range("network.temperature_change_k", self.temperature_change_k, lo, hi, lo_open=False)
-        _check_range("network.thermal_expansion_per_k", self.thermal_expansion_per_k, 0.0, 1.0e-3, lo_open=False)
+        check_range("network.temperature_change_k", self.temperature_change_k, lo, hi, lo_open=False)
+        check_range("network.thermal_expansion_per_k", self.thermal_expansion_per_k, 0.0, 1.0e-3, lo_open=False)
         for name in ("backstay_expansion", "tower_expansion"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"network.{name}", getattr(self, name), "True or False")
-        _check_range("network.concrete_expansion_per_k", self.concrete_expansion_per_k, 0.0, 1.0e-3, lo_open=False)
-        _check_range("network.aux_breaking_strength_n", self.aux_breaking_strength_n, 0.0, None)
+        check_range("network.concrete_expansion_per_k", self.concrete_expansion_per_k, 0.0, 1.0e-3, lo_open=False)
+        check_range("network.aux_breaking_strength_n", self.aux_breaking_strength_n, 0.0, None)
 
 
 def parse_removal(text: str, flag: str = "remove-cables") -> tuple[int, str, int]:
@@ -419,11 +419,11 @@ class AreciboConfig:
         ):
             if not isinstance(getattr(self, name), cls):
                 raise ConfigError(name, type(getattr(self, name)).__name__, f"a {cls.__name__}")
-        _check_range("tower_radius_m", self.tower_radius_m, 0.0, 2000.0)
-        _check_range("tower_top_z_m", self.tower_top_z_m, 0.0, 2000.0)
+        check_range("tower_radius_m", self.tower_radius_m, 0.0, 2000.0)
+        check_range("tower_top_z_m", self.tower_top_z_m, 0.0, 2000.0)
         _check_int("n_elements", self.n_elements, 1, 200)
         _check_choice("tower_top_model", self.tower_top_model, ("closed_form", "exact"))
-        _check_range("gravity_m_s2", self.gravity_m_s2, 0.0, 100.0)
+        check_range("gravity_m_s2", self.gravity_m_s2, 0.0, 100.0)
         self._check_network()
         if not self.platform.attach_radius_m < self.tower_radius_m:
             raise ConfigError(
@@ -582,3 +582,20 @@ def flatten(d: dict, prefix: str = "") -> dict:
         else:
             out[f"{prefix}{k}"] = v
     return out
+
+
+#: the configuration fields at the top level (the others are under their section: ``platform.mass_kg``)
+TOP_LEVEL_CONFIG = {"n_elements", "tower_radius_m", "tower_top_z_m", "tower_top_model", "gravity_m_s2"}
+
+
+def config_columns() -> list[str]:
+    """Every configuration field a case table may set (dotted names)."""
+    import dataclasses
+
+    cfg = AreciboConfig()
+    names = sorted(TOP_LEVEL_CONFIG)
+    for f in dataclasses.fields(cfg):
+        sub = getattr(cfg, f.name)
+        if dataclasses.is_dataclass(sub):
+            names += [f"{f.name}.{g.name}" for g in dataclasses.fields(sub)]
+    return names

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import tomllib
 
-from arecibo_casadi.config.fields import AreciboConfig, TowerGeometry, flatten
+from arecibo_casadi.config.fields import AreciboConfig, TowerGeometry, config_columns, flatten
 from arecibo_casadi.errors import ConfigError
 
 SECTIONS = ("cables", "towers", "platform", "aero", "network")
@@ -30,8 +30,6 @@ SECTIONS = ("cables", "towers", "platform", "aero", "network")
 
 def valid_keys() -> list[str]:
     """Every dotted name a file may set."""
-    from arecibo_casadi.sweep import config_columns
-
     return sorted(set(config_columns()) | {"preset", "towers.rigid"} - {"name"})
 
 

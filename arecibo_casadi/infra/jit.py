@@ -35,7 +35,7 @@ from pathlib import Path
 import casadi as ca
 
 from arecibo_casadi.errors import ConfigError
-from arecibo_casadi.report.folders import pid_alive
+from arecibo_casadi.infra.process import pid_alive
 
 
 def jit_root() -> Path:

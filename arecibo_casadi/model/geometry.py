@@ -7,6 +7,7 @@ model needs and that is not itself a configuration field comes from here.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -325,8 +326,10 @@ class Derived:
     tiedowns: tuple[Tiedown, ...] = ()
 
 
+@functools.lru_cache(maxsize=256)
 def derive(config: AreciboConfig) -> Derived:
-    """All derived quantities of ``config``."""
+    """All derived quantities of ``config`` (computed once per configuration: the result is frozen and cached, so
+    every caller asks for it by the configuration instead of passing numbers around)."""
     c = config.cables
     area = c.area_m2
     l_u = config.tower_radius_m - config.platform.attach_radius_m  # eq. 3.6

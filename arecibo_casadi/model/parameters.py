@@ -103,11 +103,6 @@ class ParameterLayout:
         return len(self.names)
 
 
-def layout_of(config: AreciboConfig) -> ParameterLayout:
-    d = derive(config)
-    return ParameterLayout(len(d.chains), len(d.tiedowns))
-
-
 def parameter_values(
     config: AreciboConfig,
     *,
@@ -115,8 +110,14 @@ def parameter_values(
     tiedowns: tuple[Tiedown, ...] | None = None,
     extra_damping_per_s: float = 0.0,
     jack_tension_n: float | None = None,
+    tiedown_lengths_m: tuple[float, ...] | None = None,
 ) -> dict[str, float]:
-    """Every parameter of ``config`` by name (``chains``/``tiedowns`` replace the derived network, for tests)."""
+    """Every parameter of ``config`` by name (``chains``/``tiedowns`` replace the derived network, for tests).
+
+    ``jack_tension_n`` replaces the set jack tension (the 'height' mode's solution); ``tiedown_lengths_m`` are the
+    unstretched lengths of locked tiedowns, which come from an equilibrium: a locked network without them is refused
+    (:func:`arecibo_casadi.equilibrium.model_parameters` resolves them).
+    """
     d = derive(config)
     chains = d.chains if chains is None else chains
     tiedowns = d.tiedowns if tiedowns is None else tiedowns
@@ -141,9 +142,13 @@ def parameter_values(
     }
     locked = ()
     if net.tiedowns == "locked" and tiedowns:
-        from arecibo_casadi.equilibrium import locked_tiedown_lengths  # the reference state is an equilibrium
-
-        locked = locked_tiedown_lengths(config)
+        if tiedown_lengths_m is None or len(tiedown_lengths_m) != len(tiedowns):
+            # the lengths are those of the reference equilibrium: the model does not solve equilibria itself
+            raise ValueError(
+                "locked tiedowns need their unstretched lengths (tiedown_lengths_m): "
+                "arecibo_casadi.equilibrium.model_parameters(config) resolves them"
+            )
+        locked = tuple(tiedown_lengths_m)
     shifts, rises = thermal_tower_shifts(config)
     for i in range(3):
         values[_tower_name(i, "k_eff_n_per_m")] = d.towers.k_used_n_per_m[i]

@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from arecibo_casadi.config.fields import ConfigError, _check_range
+from arecibo_casadi.config.fields import ConfigError, check_range
 
 SPECTRA = ("von_karman", "kaimal")
 
@@ -46,8 +46,8 @@ class SteadyWind:
     direction_deg: float = 0.0
 
     def __post_init__(self):
-        _check_range("wind.speed_m_s", self.speed_m_s, 0.0, 150.0, lo_open=False)
-        _check_range("wind.direction_deg", self.direction_deg, -360.0, 360.0, lo_open=False)
+        check_range("wind.speed_m_s", self.speed_m_s, 0.0, 150.0, lo_open=False)
+        check_range("wind.direction_deg", self.direction_deg, -360.0, 360.0, lo_open=False)
 
     def vector(self) -> np.ndarray:
         """Air velocity (3,), m/s."""
@@ -71,7 +71,7 @@ class Ramp:
     end_s: float = 1.1
 
     def __post_init__(self):
-        _check_range("ramp.start_s", self.start_s, 0.0, 1e6, lo_open=False)
+        check_range("ramp.start_s", self.start_s, 0.0, 1e6, lo_open=False)
         if not (math.isfinite(self.end_s) and self.end_s > self.start_s):
             raise ConfigError("ramp.end_s", self.end_s, f"a finite time > ramp.start_s = {self.start_s}")
 
@@ -112,19 +112,19 @@ class Turbulence:
     vertical_ratio: float | None = None
 
     def __post_init__(self):
-        _check_range("turbulence.intensity", self.intensity, 0.0, 1.0, lo_open=False)
-        _check_range("turbulence.length_scale_m", self.length_scale_m, 0.0, 1e5)
+        check_range("turbulence.intensity", self.intensity, 0.0, 1.0, lo_open=False)
+        check_range("turbulence.length_scale_m", self.length_scale_m, 0.0, 1e5)
         if self.spectrum not in SPECTRA:
             raise ConfigError("turbulence.spectrum", self.spectrum, "one of " + ", ".join(SPECTRA))
         if not (isinstance(self.seed, int) and self.seed >= 0):
             raise ConfigError("turbulence.seed", self.seed, "an integer >= 0")
         if not (isinstance(self.n_harmonics, int) and 1 <= self.n_harmonics <= 5000):
             raise ConfigError("turbulence.n_harmonics", self.n_harmonics, "an integer in [1, 5000]")
-        _check_range("turbulence.max_frequency_hz", self.max_frequency_hz, 0.0, 100.0)
+        check_range("turbulence.max_frequency_hz", self.max_frequency_hz, 0.0, 100.0)
         for name in ("lateral_ratio", "vertical_ratio"):
             value = getattr(self, name)
             if value is not None:
-                _check_range(f"turbulence.{name}", value, 0.0, 10.0, lo_open=False)
+                check_range(f"turbulence.{name}", value, 0.0, 10.0, lo_open=False)
 
     @property
     def sigma_ratios(self) -> tuple[float, float, float]:

@@ -96,7 +96,7 @@ class MoorDynLine:
 
 def moordyn_lines(config: AreciboConfig) -> list[MoorDynLine]:
     """The chains of ``config`` as MoorDyn lines (numbers from the project's derived values)."""
-    from arecibo_casadi.peers.moorpy import _line_numbers
+    from arecibo_casadi.peers.moorpy import line_numbers
 
     n = config.n_elements
     law = config.cables.damping_law
@@ -104,7 +104,7 @@ def moordyn_lines(config: AreciboConfig) -> list[MoorDynLine]:
         raise ConfigError("cables.damping_law", law, "thesis or material (a constant dashpot per element)")
     zeta = 2.0 * config.cables.damping_ratio * (n / MATERIAL_CALIBRATION_ELEMENTS if law == "material" else 1.0)
     out = []
-    for ln in _line_numbers(config):
+    for ln in line_numbers(config):
         out.append(
             MoorDynLine(
                 ln["name"],

@@ -45,7 +45,7 @@ def check_expressible(config: AreciboConfig) -> None:
         raise ConfigError("network.backstay_expansion", True, "off (MoorPy has no towers)")
 
 
-def _line_numbers(config: AreciboConfig) -> list[dict]:
+def line_numbers(config: AreciboConfig) -> list[dict]:
     """Per chain: the tower top, the attachment in the body frame, unstretched length, EA and mass per length."""
     net = config.network
     thermal = 1.0 + net.thermal_expansion_per_k * net.temperature_change_k
@@ -77,7 +77,7 @@ def moorpy_system(config: AreciboConfig, n_segments: int = 40, cm_guess_m: float
     z0 = (cm_guess_m if cm_guess_m is not None else config.tower_top_z_m - 25.0) + Z_SHIFT_M
     ms.addBody(0, np.array([0.0, 0.0, z0, 0.0, 0.0, 0.0]), m=config.platform.mass_kg, v=0.0)
     body = ms.bodyList[0]
-    lines = _line_numbers(config)
+    lines = line_numbers(config)
     for j, ln in enumerate(lines):
         m = ln["mass_per_length_kg_m"]
         name = f"chain{j}"
@@ -98,7 +98,7 @@ def moorpy_system(config: AreciboConfig, n_segments: int = 40, cm_guess_m: float
 def translation_check(config: AreciboConfig, ms) -> float:
     """The largest relative difference between the MoorPy model's line numbers and the project's derived values."""
     worst = 0.0
-    for ln, line in zip(_line_numbers(config), ms.lineList, strict=True):
+    for ln, line in zip(line_numbers(config), ms.lineList, strict=True):
         for ours, theirs in (
             (ln["unstretched_length_m"], line.L),
             (ln["ea_n"], line.type["EA"]),

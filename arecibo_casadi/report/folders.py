@@ -20,6 +20,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from arecibo_casadi.errors import ConfigError
+from arecibo_casadi.infra.process import pid_alive
 
 
 def ensure_writable_dir(flag: str, path: str | Path) -> Path:
@@ -37,31 +38,6 @@ def ensure_writable_dir(flag: str, path: str | Path) -> Path:
     except OSError as exc:
         raise ConfigError(flag, str(p), f"a folder that can be created and written ({exc.strerror or exc})") from None
     return p
-
-
-def pid_alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
-def peak_rss_mb() -> float | None:
-    """This process's peak resident memory so far, MB (Linux VmHWM); None where /proc is not there.
-
-    VmHWM, not ``resource.getrusage().ru_maxrss``: after a fork and exec ru_maxrss keeps the parent's peak.
-    """
-    try:
-        with open("/proc/self/status") as status:
-            for line in status:
-                if line.startswith("VmHWM:"):
-                    return int(line.split()[1]) / 1024
-    except OSError:
-        pass
-    return None
 
 
 def write_report(folder, name: str, script: str, argv, run) -> int:
@@ -383,8 +359,6 @@ __all__ = [
     "file_done",
     "ensure_writable_dir",
     "fallback_dir",
-    "peak_rss_mb",
-    "pid_alive",
     "study_status",
     "write_report",
 ]

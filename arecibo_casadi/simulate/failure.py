@@ -27,17 +27,16 @@ import numpy as np
 import pandas as pd
 
 from arecibo_casadi.config.fields import AreciboConfig, parse_removal, removal_side
-from arecibo_casadi.errors import ConfigError, ConvergenceError, IntegrationError
-from arecibo_casadi.infra.interrupt import Interrupted, set_phase, sigint_guard, was_interrupt
-from arecibo_casadi.infra.interrupt import pending as interrupt_pending
+from arecibo_casadi.errors import ConfigError, ConvergenceError
+from arecibo_casadi.infra.interrupt import set_phase, sigint_guard
 from arecibo_casadi.model.assemble import structure_of
 from arecibo_casadi.model.geometry import derive
 from arecibo_casadi.model.loads import group_index
-from arecibo_casadi.model.parameters import parameter_vector
 from arecibo_casadi.model.wind import CALM, SteadyWind, WindField
-from arecibo_casadi.simulate.integrators import ChunkStats, SolverOptions, get_backend, make_runner
-from arecibo_casadi.simulate.metrics import chain_label, time_series
+from arecibo_casadi.simulate.integrators import SolverOptions, get_backend
+from arecibo_casadi.simulate.metrics import chain_label, mapped_outputs, time_series
 from arecibo_casadi.simulate.problem import IDLE_EVENT, ProblemShape, build_problem, chain_scales
+from arecibo_casadi.simulate.run import RunLoop, as_wind_field, output_steps, run_parameters
 
 #: default rupture time of a break, s (well under 1 % of the lowest platform period, about 6 s)
 RUPTURE_S = 0.01
@@ -307,13 +306,11 @@ def simulate_failure(
     to represent capacity lost to socket damage.
     """
     from arecibo_casadi.equilibrium import solve_equilibrium
-    from arecibo_casadi.simulate import _as_field, _n_outputs
-
     # every check before any graph is built
-    given = _as_field(wind)
+    given = as_wind_field(wind)
     # from the static equilibrium under the mean wind: no ramp (the failures are the transient; gusts act from 0)
     field_ = WindField(mean=given.mean, ramp=None, turbulence=given.turbulence)
-    n_out = _n_outputs(duration_s, output_step_s)
+    n_out = output_steps(duration_s, output_step_s)
     backend = get_backend(integrator)
     options = SolverOptions(rtol=rtol, atol=atol, step_s=step_s, max_order=max_order, jit=jit)
     backend.check_options(options, output_step_s)
@@ -383,10 +380,9 @@ def simulate_failure(
         structure, field_.n_harmonics, tuple(s_.chain for s_ in slots) + tuple(c for c, _ in slip_rows)
     )
     problem = build_problem(shape)
-    # the 'height' mode's jacks hold the tension the zero-wind equilibrium solved for, as in simulate (they act
-    # every two minutes, not within a failure run's seconds)
-    jack = reference.jack_tension_n if config.network.tiedowns == "height" else None
-    p = parameter_vector(config, extra_damping_per_s=extra_damping_per_s, jack_tension_n=jack)
+    # the parameters the zero-wind equilibrium holds at, as in simulate: the 'height' mode's jacks keep the tension
+    # it solved (they act every two minutes, not within a failure run's seconds)
+    p = run_parameters(reference, extra_damping_per_s)
     events = np.tile(IDLE_EVENT, (len(slots) + len(slip_rows), 1))
     for k, (_, row) in enumerate(slip_rows):
         events[len(slots) + k] = row
@@ -394,31 +390,12 @@ def simulate_failure(
     start_z = before.cm_position_m[2]
     P = problem.parameters(x_ref, 0.0, field_.parameters(), p, events)
 
-    runners: dict = {}
-    stats = ChunkStats()
+    # every failure run's step goes through the one run loop; a collapsing platform's state is physical until the
+    # drop cuts the run, so only a non-finite state is a blow-up here
+    loop = RunLoop(problem, backend, options, P, f"{integrator} failure run", blow_up_limit=math.inf)
 
     def advance(z, t0, dt, n):
-        key = (round(dt, 12), n)
-        if key not in runners:
-            runners[key] = make_runner(backend, problem, dt, n, options, P)[0]
-        P_now = problem.parameters(x_ref, t0, field_.parameters(), p, events)
-        try:
-            Z, st = runners[key].run(z, P_now)
-        except BaseException as exc:
-            # Ctrl-C may reach us as KeyboardInterrupt, or as the solver failure CasADi made of it
-            if was_interrupt(exc):
-                raise Interrupted(f"{integrator} failure run", time_reached_s=t0) from None
-            if isinstance(exc, RuntimeError):
-                raise IntegrationError(
-                    f"{integrator} failed in a failure run", time_reached_s=t0, detail=str(exc)[:200]
-                ) from exc
-            raise
-        if interrupt_pending():  # a Ctrl-C that CasADi swallowed inside an evaluation
-            raise Interrupted(f"{integrator} failure run", time_reached_s=t0)
-        stats.add(st)
-        if not np.all(np.isfinite(Z)):
-            raise IntegrationError(f"{integrator} diverged in a failure run", time_reached_s=t0)
-        return Z
+        return loop.advance(z, t0, dt, n, P=problem.parameters(x_ref, t0, field_.parameters(), p, events))
 
     def break_slots(tower, kind, count, t, cause, utilisation=None, slot=None, side=None):
         taken = []
@@ -465,8 +442,9 @@ def simulate_failure(
             [chain_scales(t, events.ravel(), shape.event_chains, len(structure.chain_towers))[0] for t in times]
         ).T
         pm = _parameter_columns(problem, p, events, times, shape)
-        out = build_system_outputs(structure, x.shape[1])(x, np.tile(field_.mean.vector(), (x.shape[1], 1)).T, pm)
-        top = np.asarray(out[7]).reshape(-1, x.shape[1])
+        w = np.tile(field_.mean.vector(), (x.shape[1], 1)).T
+        top = np.asarray(mapped_outputs(structure, x.shape[1])(x=x, w=w, p=pm)["tower_top_force"])
+        top = top.reshape(-1, x.shape[1])
         u = np.zeros((len(slots), x.shape[1]))
         for k, s_ in enumerate(slots):
             if intact[k]:
@@ -585,8 +563,8 @@ def simulate_failure(
         "integrator": integrator,
         "rupture_s": rupture_s,
         "output_step_s": output_step_s,
-        "n_steps": stats.n_steps,
-        "n_rhs_evals": stats.n_rhs_evals,
+        "n_steps": loop.stats.n_steps,
+        "n_rhs_evals": loop.stats.n_rhs_evals,
         "wall_time_s": wall,
         "settings": {
             "integrator": integrator,
@@ -623,12 +601,6 @@ def _parameter_columns(problem, p, events, times, shape) -> np.ndarray:
             cols[layout.index[f"chain{j}_drag_diameter_m"], i] *= drag[j]
             cols[layout.index[f"chain{j}_length_factor"], i] *= length[j]
     return cols
-
-
-def build_system_outputs(structure, n):
-    from arecibo_casadi.simulate.metrics import _mapped_outputs
-
-    return _mapped_outputs(structure, n)
 
 
 def _group_table(config, frame, slots, intact, before, after, t_first) -> pd.DataFrame:

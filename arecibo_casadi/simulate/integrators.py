@@ -383,13 +383,13 @@ class FixedRadauRunner(Runner):
 
     def __init__(self, problem, dt_out, n, options, backend, P=None):
         super().__init__(problem, dt_out, n, options, backend, P)
-        from arecibo_casadi.simulate.radau import _stage_map
+        from arecibo_casadi.simulate.radau import stage_map
 
         # default step 0.1 s (at most the output step): 4e-7 m from the reference at 5 to 40 elements
         # (docs/results/benchmark_simulate.md); halving it gains a factor of 30 in error for twice the time
         self.step_s = _fixed_step(problem, dt_out, options, safety=None, default=min(dt_out, 0.1))
         self.k = int(round(dt_out / self.step_s))
-        _stage_map(problem.shape, options.jit)  # build (and with jit compile) now: build time, not run time
+        stage_map(problem.shape, options.jit)  # build (and with jit compile) now: build time, not run time
         self._solver = None
 
     def _integrate(self, z0, P):

@@ -62,7 +62,7 @@ INDICATOR_METRICS = (
 
 
 @functools.lru_cache(maxsize=64)
-def _mapped_outputs(structure: Structure, n: int) -> ca.Function:
+def mapped_outputs(structure: Structure, n: int) -> ca.Function:
     """The outputs Function mapped over n samples, built once per (structure, n)."""
     return build_system(structure).outputs.map(n)
 
@@ -85,11 +85,11 @@ def time_series(
     lay = structure.state_layout
     states = np.asarray(states)
     n = states.shape[1]
-    out = _mapped_outputs(structure, n)(states, np.asarray(wind_velocity).T, p)
-    deflection = np.asarray(out[0])  # (3, n)
+    out = mapped_outputs(structure, n)(x=states, w=np.asarray(wind_velocity).T, p=p)
+    deflection = np.asarray(out["tower_deflection"])  # (3, n)
     nc = lay.n_chains
-    tensions = np.asarray(out[2]).reshape(nc, structure.n_elements, n)
-    tilt = np.asarray(out[4]).ravel()
+    tensions = np.asarray(out["tensions"]).reshape(nc, structure.n_elements, n)
+    tilt = np.asarray(out["tilt"]).ravel()
     cm = states[lay.cm, :]
     ref = reference.cm_position_m
     tower_radius = reference.config.tower_radius_m
@@ -106,8 +106,8 @@ def time_series(
         "theta_rad": states[lay.euler.start + 1],
         "psi_rad": states[lay.euler.start + 2],
     }
-    top_force = np.asarray(out[7]).reshape(nc, n)
-    tiedown_force = np.asarray(out[8]).reshape(-1, n)
+    top_force = np.asarray(out["tower_top_force"]).reshape(nc, n)
+    tiedown_force = np.asarray(out["tiedown_tension"]).reshape(-1, n)
     for c, ch in enumerate(derive(config).chains):
         label = chain_label(ch.name)
         data[f"first_element_tension_{label}_n"] = tensions[c, 0, :]

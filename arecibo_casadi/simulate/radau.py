@@ -72,7 +72,7 @@ EXTRAPOLATE = _extrapolation_weights()
 
 
 @functools.lru_cache(maxsize=32)
-def _stage_map(shape, jit: bool = False) -> ca.Function:
+def stage_map(shape, jit: bool = False) -> ca.Function:
     """The right-hand side at the three stages in one call (built, and with ``jit`` compiled, once per shape).
 
     Compiled at -O1: at 40 elements it takes 5 s and cuts a call from 0.71 to 0.42 ms; -O2 took 36 s for
@@ -100,7 +100,7 @@ class FrozenRadau:
         self.h = h
         self.tol = newton_tol
         self.max_newton = max_newton
-        self.stages = _stage_map(problem.shape, jit)
+        self.stages = stage_map(problem.shape, jit)
         self.n_rhs = 0
         self.n_jac = 0
         self.n_lu = 0

@@ -10,33 +10,33 @@ mass-proportional damping ``extra_damping_per_s`` (force -alpha m v, moment
 the settle finish in minutes of simulated time.
 
 This is kept as the independent cross-check of the rootfinder of
-:mod:`arecibo_casadi.equilibrium`: same physics, a different path.
+:mod:`arecibo_casadi.equilibrium`: same physics and parameters (those the rootfinder's equilibrium under the same
+wind holds at), a different path. It runs on the one run loop (:mod:`.run`) with CVODES BDF held to order 2.
 """
 
 from __future__ import annotations
 
-import functools
 import math
-import sys
 import time
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
-import casadi as ca
 import numpy as np
 
 if TYPE_CHECKING:
     import pandas as pd  # imported where used: pandas costs 0.26 s of every command's start-up
 
 from arecibo_casadi.config.fields import AreciboConfig
-from arecibo_casadi.errors import ConfigError, ConvergenceError, IntegrationError
-from arecibo_casadi.infra.interrupt import Interrupted, sigint_guard, was_interrupt
-from arecibo_casadi.infra.interrupt import pending as interrupt_pending
+from arecibo_casadi.errors import ConfigError, ConvergenceError
+from arecibo_casadi.infra.interrupt import set_phase
 from arecibo_casadi.infra.provenance import provenance
-from arecibo_casadi.model.assemble import Structure, build_system, structure_of
+from arecibo_casadi.model.assemble import structure_of
 from arecibo_casadi.model.geometry import derive, tower_rest_points
-from arecibo_casadi.model.parameters import parameter_vector
-from arecibo_casadi.model.wind import CALM, SteadyWind
+from arecibo_casadi.model.wind import CALM, SteadyWind, WindField
+from arecibo_casadi.simulate.integrators import SolverOptions, get_backend
+from arecibo_casadi.simulate.metrics import mapped_outputs
+from arecibo_casadi.simulate.problem import ProblemShape, build_problem
+from arecibo_casadi.simulate.run import RunLoop, chunk_sizes, run_parameters
 
 
 def unstretched_state(config: AreciboConfig) -> np.ndarray:
@@ -53,25 +53,6 @@ def unstretched_state(config: AreciboConfig) -> np.ndarray:
             q[lay.node(c, k)] = tops[ch.tower] + (k / n) * (attach - tops[ch.tower])
     q[lay.cm] = [0.0, 0.0, z]
     return np.concatenate([q, np.zeros(lay.nq)])
-
-
-@functools.lru_cache(maxsize=16)
-def _chunk_integrator(structure: Structure, chunk_s: float, n_out: int, rtol: float, atol: float) -> ca.Function:
-    """CVODES over [0, chunk_s] with n_out output points; reused for every chunk (autonomous system)."""
-    system = build_system(structure)
-    x = ca.SX.sym("x", system.nx)
-    wp = ca.SX.sym("wp", 3 + system.rhs.size1_in(2))
-    ode = system.rhs(x, wp[:3], wp[3:])
-    grid = np.linspace(0.0, chunk_s, n_out + 1)[1:]
-    opts = {
-        "abstol": atol,
-        "reltol": rtol,
-        "max_num_steps": 1_000_000,
-        # high BDF orders are not A-stable: the lightly damped cable modes sit near the imaginary axis
-        "max_order": 2,
-        "show_eval_warnings": False,
-    }
-    return ca.integrator("settle", "cvodes", {"x": x, "p": wp, "ode": ode}, 0.0, grid, opts)
 
 
 @dataclass(frozen=True)
@@ -129,6 +110,10 @@ class SettleResult:
         }
 
 
+#: the settle's integrator, and the BDF order it is held to (high orders are not A-stable, and the lightly damped
+#: cable modes sit near the imaginary axis)
+SETTLE_INTEGRATOR = "cvodes-bdf"
+SETTLE_MAX_ORDER = 2
 #: the fewest output steps of a settle run (its last tenth must hold at least two samples)
 MIN_SAMPLES = 10
 
@@ -179,83 +164,53 @@ def settle(
         raise ConfigError("chunk_s", chunk_s, "a finite number > 0")
     if not isinstance(wind, SteadyWind):
         raise ConfigError("wind", type(wind).__name__, "a SteadyWind (settle has no ramp or gusts)")
-    structure = structure_of(config)
-    system = build_system(structure)
-    n_chunks = int(math.ceil(duration_s / chunk_s - 1e-9))
-    while n_total % n_chunks:  # equal chunks of whole output steps: the samples are output_step_s apart exactly
-        n_chunks += 1
-    chunk = duration_s / n_chunks  # the run ends at duration_s exactly
-    n_out = n_total // n_chunks
-    integ = _chunk_integrator(structure, chunk, n_out, rtol, atol)
-    p = parameter_vector(config, extra_damping_per_s=extra_damping_per_s)
-    wp = np.concatenate([wind.vector(), p])
-    x = unstretched_state(config)
-    lay = system.layout
-    times, cms, tilts, defl = [0.0], [x[lay.cm]], [0.0], [0.0]
-    out_fn = system.outputs.map(n_out)  # built once: every chunk has n_out output points
-    steps = 0
-    bar = None
-    if progress:
-        from tqdm import tqdm
+    from arecibo_casadi.equilibrium import model_parameters, solve_equilibrium
 
-        bar = tqdm(total=n_chunks, desc=f"settle {duration_s:g} s", unit="chunk", delay=2.0, file=sys.stderr)
-    t0 = time.perf_counter()
+    set_phase("building the graph")
+    # the settle is checked against the rootfinder's equilibrium under the same wind, and runs with the parameters
+    # that equilibrium holds at (the 'height' mode's solved jack tension, the locked tiedown lengths); where the
+    # rootfinder finds none, with the configuration's own (the set jack tension)
     try:
-        with sigint_guard():
-            for i in range(n_chunks):
-                try:
-                    res = integ(x0=x, p=wp)
-                except BaseException as exc:
-                    if was_interrupt(exc):
-                        raise Interrupted(
-                            f"settle (after {time.perf_counter() - t0:.0f} s of wall time, in the chunk "
-                            f"{i * chunk:g}-{(i + 1) * chunk:g} s, which is lost)",
-                            time_reached_s=i * chunk,
-                        ) from None
-                    if isinstance(exc, RuntimeError):
-                        raise IntegrationError(
-                            "CVODES failed during settle", time_reached_s=i * chunk, detail=str(exc)[:400]
-                        ) from exc
-                    raise
-                if interrupt_pending():  # a Ctrl-C that CasADi swallowed inside an evaluation
-                    raise Interrupted("settle", time_reached_s=i * chunk)
-                xs = np.asarray(res["xf"])
-                if not np.all(np.isfinite(xs)):
-                    raise IntegrationError("non-finite state during settle", time_reached_s=i * chunk)
-                steps += int(integ.stats().get("nsteps", 0))
-                tgrid = i * chunk + np.linspace(0.0, chunk, n_out + 1)[1:]
-                outs = out_fn(xs, wp[:3], wp[3:])
-                times.extend(tgrid.tolist())
-                cms.extend(xs[lay.cm, :].T.tolist())
-                tilts.extend(np.asarray(outs[4]).ravel().tolist())
-                defl.extend(np.asarray(outs[0])[0, :].ravel().tolist())
-                x = xs[:, -1]
-                if bar is not None:
-                    bar.update(1)
-    finally:
-        if bar is not None:
-            bar.close()
+        eq = solve_equilibrium(config, wind)
+        p = run_parameters(eq, extra_damping_per_s)
+    except ConvergenceError:
+        eq = None
+        p = model_parameters(config, extra_damping_per_s=extra_damping_per_s)
+    structure = structure_of(config)
+    problem = build_problem(ProblemShape(structure))
+    x_start = unstretched_state(config)
+    field_ = WindField(mean=wind, ramp=None)  # the wind acts from t = 0: settle has no ramp
+    backend = get_backend(SETTLE_INTEGRATOR)
+    # high BDF orders are not A-stable: the lightly damped cable modes sit near the imaginary axis
+    options = SolverOptions(rtol=rtol, atol=atol, max_order=SETTLE_MAX_ORDER)
+    loop = RunLoop(problem, backend, options, problem.parameters(x_start, 0.0, field_.parameters(), p), "settle")
+    chunk_outputs = max(1, int(round(chunk_s / output_step_s)))
+    for size in chunk_sizes(n_total, chunk_outputs):
+        loop.runner(output_step_s, size)
+    set_phase("integration")
+    t0 = time.perf_counter()
+    progress_bar = f"settle {duration_s:g} s" if progress else None
+    Z = loop.chunks(np.zeros(problem.nx), n_total, output_step_s, chunk_outputs, progress=progress_bar)
     wall = time.perf_counter() - t0
-    cms = np.asarray(cms)
+    set_phase(f"post-processing (the {duration_s:g} s settle was complete)")
+    states = Z + x_start[:, None]
+    times = output_step_s * np.arange(n_total + 1)
+    lay = structure.state_layout
+    out = mapped_outputs(structure, n_total + 1)(x=states, w=np.tile(wind.vector(), (n_total + 1, 1)).T, p=p)
     import pandas as pd
 
     history = pd.DataFrame(
         {
             "time_s": times,
-            "cm_x_m": cms[:, 0],
-            "cm_y_m": cms[:, 1],
-            "cm_z_m": cms[:, 2],
-            "tilt_rad": tilts,
-            "deflection_t1_m": defl,
+            "cm_x_m": states[lay.cm.start],
+            "cm_y_m": states[lay.cm.start + 1],
+            "cm_z_m": states[lay.cm.start + 2],
+            "tilt_rad": np.asarray(out["tilt"]).ravel(),
+            "deflection_t1_m": np.asarray(out["tower_deflection"])[0, :],
         }
     )
-    from arecibo_casadi.equilibrium import solve_equilibrium
-
-    try:
-        eq = solve_equilibrium(config, wind)
-        distance = float(np.linalg.norm(x[lay.cm] - eq.cm_position_m))
-    except ConvergenceError:
-        distance = None
+    x = states[:, -1]
+    distance = None if eq is None else float(np.linalg.norm(x[lay.cm] - eq.cm_position_m))
     return SettleResult(
         config=config,
         history=history,
@@ -263,14 +218,14 @@ def settle(
         duration_s=float(duration_s),
         extra_damping_per_s=extra_damping_per_s,
         wall_time_s=wall,
-        n_steps=steps,
+        n_steps=loop.stats.n_steps,
         wind=wind,
         distance_from_equilibrium_m=distance,
         settings={
-            "integrator": "cvodes-bdf (max order 2)",
+            "integrator": f"{SETTLE_INTEGRATOR} (max order {SETTLE_MAX_ORDER})",
             "rtol": rtol,
             "atol": atol,
-            "chunk_s": chunk,
-            "output_step_s": chunk / n_out,
+            "chunk_s": chunk_outputs * output_step_s,
+            "output_step_s": output_step_s,
         },
     )

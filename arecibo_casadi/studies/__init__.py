@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import sys
+import time
 from pathlib import Path
 
 #: where `arecibo study NAME` writes unless --out says otherwise: DEFAULT_OUT / NAME
@@ -174,3 +176,54 @@ def run_study(name: str, argv: list[str] | None = None) -> int:
     with ReportFolder(folder, name, "arecibo study " + shlex.join([name, *argv])):
         code = study_main(name)(argv)
     return code
+
+
+def _parse_study(argv, doc, sweep: bool):
+    ap = StudyParser(description=doc)
+    common_arguments(ap, sweep=sweep)
+    return ap.parse_args(argv)
+
+
+def start_study(argv, doc, *, sweep: bool = True):
+    """(args, output folder, start time) of a study run; ``sweep``: it runs on the sweep engine."""
+    args = _parse_study(argv, doc, sweep)
+    args.out.mkdir(parents=True, exist_ok=True)
+    args.n_failed = 0
+    return args, args.out, time.perf_counter()
+
+
+#: exit code of a study some of whose cases failed (without --keep-going); see `arecibo --help`
+EXIT_CASES_FAILED = 7
+
+
+def finish_study(out, filename: str, md: list[str], args=None) -> int:
+    """Write the report ``filename`` into ``out``; the exit code (EXIT_CASES_FAILED when cases failed)."""
+    (out / filename).write_text("\n".join(md))
+    print(f"wrote {out / filename}")
+    if args is not None and getattr(args, "n_failed", 0) and not getattr(args, "keep_going", False):
+        return EXIT_CASES_FAILED
+    return 0
+
+
+def sweep_cases(args, cases, name: str):
+    """The results of the case table ``cases`` on the sweep engine (with the study's workers, scheduler and store);
+    failed cases are counted in ``args.n_failed`` and named on stderr."""
+    from arecibo_casadi.sweep import run_sweep
+
+    res = run_sweep(
+        cases,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        scheduler_timeout_s=args.scheduler_timeout,
+        cache_dir=args.cache_dir,
+        description=name,
+    )
+    failed = res[res.error != ""]
+    args.n_failed += len(failed)
+    if len(failed):
+        print(
+            f"{name}: {len(failed)} of {len(res)} case(s) failed (first: {failed.error.iloc[0]}); "
+            + ("--keep-going: the report shows them" if args.keep_going else f"exit {EXIT_CASES_FAILED}"),
+            file=sys.stderr,
+        )
+    return res

@@ -8,7 +8,6 @@ both, and their difference, beside what the thesis says.
 
 from __future__ import annotations
 
-import sys
 import time
 
 import matplotlib
@@ -20,8 +19,7 @@ import pandas as pd  # noqa: E402
 
 from arecibo_casadi.config.presets import original  # noqa: E402
 from arecibo_casadi.report.tables import at_most, markdown_table, within, within_factor  # noqa: E402
-from arecibo_casadi.studies import StudyParser, common_arguments, gaps  # noqa: E402
-from arecibo_casadi.sweep import run_sweep  # noqa: E402
+from arecibo_casadi.studies import finish_study, gaps, start_study, sweep_cases  # noqa: E402
 
 #: table 6.2 (test 19 has no speed in the text and is left out)
 TABLE_6_2_SPEEDS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 14, 15, 20, 25, 30)
@@ -39,53 +37,7 @@ TURBULENCE_INTENSITY = 0.15
 TURBULENCE_HARMONICS = {"n_harmonics": 100, "max_frequency_hz": 1.0}
 
 
-def _parse(argv, doc, sweep: bool):
-    ap = StudyParser(description=doc)
-    common_arguments(ap, sweep=sweep)
-    return ap.parse_args(argv)
-
-
-def _start(argv, doc, *, sweep: bool = True):
-    """(args, output folder, start time) of a study run; ``sweep``: it runs on the sweep engine."""
-    args = _parse(argv, doc, sweep)
-    args.out.mkdir(parents=True, exist_ok=True)
-    args.n_failed = 0
-    return args, args.out, time.perf_counter()
-
-
-#: exit code of a study some of whose cases failed (without --keep-going); see `arecibo --help`
-EXIT_CASES_FAILED = 7
-
-
-def _finish(out, filename: str, md: list[str], args=None) -> int:
-    (out / filename).write_text("\n".join(md))
-    print(f"wrote {out / filename}")
-    if args is not None and getattr(args, "n_failed", 0) and not getattr(args, "keep_going", False):
-        return EXIT_CASES_FAILED
-    return 0
-
-
-def _sweep(args, cases: pd.DataFrame, name: str) -> pd.DataFrame:
-    res = run_sweep(
-        cases,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        scheduler_timeout_s=args.scheduler_timeout,
-        cache_dir=args.cache_dir,
-        description=name,
-    )
-    failed = res[res.error != ""]
-    args.n_failed += len(failed)
-    if len(failed):
-        print(
-            f"{name}: {len(failed)} of {len(res)} case(s) failed (first: {failed.error.iloc[0]}); "
-            + ("--keep-going: the report shows them" if args.keep_going else f"exit {EXIT_CASES_FAILED}"),
-            file=sys.stderr,
-        )
-    return res
-
-
-def _header(title: str, name: str, args, extra: str = "") -> list[str]:
+def chapter_header(title: str, name: str, args, extra: str = "") -> list[str]:
     return [
         f"# {title}",
         "",
@@ -151,7 +103,7 @@ def main_settle(argv=None) -> int:
     """Section 6.6: release from the unstretched state (figure 3.2) and settle, against the rootfinder; figures 6.3
     and 6.4 (the metrics and the tower tops over the first 400 s) with the thesis's damping (errata 3) and with
     eq. 3.11 read literally."""
-    args, out, t0 = _start(argv, main_settle.__doc__, sweep=False)
+    args, out, t0 = start_study(argv, main_settle.__doc__, sweep=False)
     return present_settle(compute_settle(args.quick), out, args, t0)
 
 
@@ -282,7 +234,7 @@ def present_settle(res: dict, out, args, t0: float) -> int:
         f"Run time: {time.perf_counter() - t0:.1f} s.",
         "",
     ]
-    return _finish(out, "settle_chapter6.md", md)
+    return finish_study(out, "settle_chapter6.md", md)
 
 
 # --------------------------------------------------------------------------- 6.7.1 wind speed
@@ -290,8 +242,8 @@ def present_settle(res: dict, out, args, t0: float) -> int:
 
 def main_wind_speed(argv=None) -> int:
     """Section 6.7.1: wind speed 0-30 m/s toward 0 deg (table 6.2)."""
-    args, out, t0 = _start(argv, main_wind_speed.__doc__)
-    res = _sweep(args, cases_wind_speed(args.quick), "wind_speed")  # computing: a case table in, a DataFrame out
+    args, out, t0 = start_study(argv, main_wind_speed.__doc__)
+    res = sweep_cases(args, cases_wind_speed(args.quick), "wind_speed")  # computing: a case table in, a DataFrame out
     return present_wind_speed(res, out, args, t0)
 
 
@@ -349,7 +301,7 @@ def present_wind_speed(res: pd.DataFrame, out, args, t0: float) -> int:
         ]
     ].copy()
     table["avg_vs_static_error_in"] = _agreement(res, "error_in_fp_m")
-    md = _header("Section 6.7.1: wind speed", "wind_speed", args) + [
+    md = chapter_header("Section 6.7.1: wind speed", "wind_speed", args) + [
         markdown_table(table, ".4g"),
         "",
         "![metrics against wind speed](wind_speed.png)",
@@ -381,7 +333,7 @@ def present_wind_speed(res: pd.DataFrame, out, args, t0: float) -> int:
         f"Run time: {time.perf_counter() - t0:.1f} s ({int(res.cached.sum())} of {len(res)} cases from the cache).",
         "",
     ]
-    return _finish(out, "wind_speed.md", md, args)
+    return finish_study(out, "wind_speed.md", md, args)
 
 
 # --------------------------------------------------------------------------- 6.7.2 direction
@@ -389,8 +341,8 @@ def present_wind_speed(res: pd.DataFrame, out, args, t0: float) -> int:
 
 def main_wind_direction(argv=None) -> int:
     """Section 6.7.2: wind direction 0-120 deg at 10 m/s."""
-    args, out, t0 = _start(argv, main_wind_direction.__doc__)
-    res = _sweep(
+    args, out, t0 = start_study(argv, main_wind_direction.__doc__)
+    res = sweep_cases(
         args, cases_wind_direction(args.quick), "wind_direction"
     )  # computing: a case table in, a DataFrame out
     return present_wind_direction(res, out, args, t0)
@@ -425,7 +377,7 @@ def present_wind_direction(res: pd.DataFrame, out, args, t0: float) -> int:
     ]
     spread = (res.error_in_fp_m_avg.max() - res.error_in_fp_m_avg.min()) / res.error_in_fp_m_avg.mean()
     spread_static = (res.static_error_in_fp_m.max() - res.static_error_in_fp_m.min()) / res.static_error_in_fp_m.mean()
-    md = _header("Section 6.7.2: wind direction", "wind_direction", args) + [
+    md = chapter_header("Section 6.7.2: wind direction", "wind_direction", args) + [
         markdown_table(res[cols], ".4g"),
         "",
         "![metrics against direction](wind_direction.png)",
@@ -439,7 +391,7 @@ def present_wind_direction(res: pd.DataFrame, out, args, t0: float) -> int:
         f"Run time: {time.perf_counter() - t0:.1f} s.",
         "",
     ]
-    return _finish(out, "wind_direction.md", md, args)
+    return finish_study(out, "wind_direction.md", md, args)
 
 
 # --------------------------------------------------------------------------- 6.7.3 turbulence
@@ -447,8 +399,8 @@ def present_wind_direction(res: pd.DataFrame, out, args, t0: float) -> int:
 
 def main_turbulence(argv=None) -> int:
     """Section 6.7.3: turbulence at mean speeds 0-15 m/s, several seeds, against the steady runs."""
-    args, out, t0 = _start(argv, main_turbulence.__doc__)
-    res = _sweep(args, cases_turbulence(args.quick), "turbulence")  # computing: a case table in, a DataFrame out
+    args, out, t0 = start_study(argv, main_turbulence.__doc__)
+    res = sweep_cases(args, cases_turbulence(args.quick), "turbulence")  # computing: a case table in, a DataFrame out
     return present_turbulence(res, out, args, t0)
 
 
@@ -507,7 +459,7 @@ def present_turbulence(res: pd.DataFrame, out, args, t0: float) -> int:
     r_in = grp.error_in_fp_m_avg / steady.loc[last_speed, "error_in_fp_m_avg"]
     avg_in, std_in = float(r_in.mean()), float(r_in.std(ddof=1)) if len(r_in) > 1 else 0.0
     peak_in = float((grp.error_in_fp_m_peak.abs() / abs(steady.loc[last_speed, "error_in_fp_m_peak"])).mean())
-    md = _header(
+    md = chapter_header(
         "Section 6.7.3: turbulence",
         "turbulence",
         args,
@@ -539,7 +491,7 @@ def present_turbulence(res: pd.DataFrame, out, args, t0: float) -> int:
         f"Run time: {time.perf_counter() - t0:.1f} s.",
         "",
     ]
-    return _finish(out, "turbulence.md", md, args)
+    return finish_study(out, "turbulence.md", md, args)
 
 
 # --------------------------------------------------------------------------- 6.8 upgraded
@@ -547,8 +499,8 @@ def present_turbulence(res: pd.DataFrame, out, args, t0: float) -> int:
 
 def main_upgraded(argv=None) -> int:
     """Section 6.8: upgraded against original over wind speed."""
-    args, out, t0 = _start(argv, main_upgraded.__doc__)
-    res = _sweep(args, cases_upgraded(args.quick), "upgraded")  # computing: a case table in, a DataFrame out
+    args, out, t0 = start_study(argv, main_upgraded.__doc__)
+    res = sweep_cases(args, cases_upgraded(args.quick), "upgraded")  # computing: a case table in, a DataFrame out
     return present_upgraded(res, out, args, t0)
 
 
@@ -584,7 +536,7 @@ def present_upgraded(res: pd.DataFrame, out, args, t0: float) -> int:
     ratio_t = (windy.upgraded_tilt_rad_avg / windy.original_tilt_rad_avg).mean()
     dz = float(u.static_cm_z_m.iloc[0] - o.static_cm_z_m.iloc[0])
     err_out_max = max(table.original_error_out_fp_m_avg.abs().max(), table.upgraded_error_out_fp_m_avg.abs().max())
-    md = _header("Section 6.8: upgraded against original", "upgraded", args) + [
+    md = chapter_header("Section 6.8: upgraded against original", "upgraded", args) + [
         markdown_table(table, ".4g"),
         "",
         "![upgraded against original](upgraded.png)",
@@ -607,7 +559,7 @@ def present_upgraded(res: pd.DataFrame, out, args, t0: float) -> int:
         f"Run time: {time.perf_counter() - t0:.1f} s.",
         "",
     ]
-    return _finish(out, "upgraded.md", md, args)
+    return finish_study(out, "upgraded.md", md, args)
 
 
 # --------------------------------------------------------------------------- 6.9 cases A and B
@@ -615,7 +567,7 @@ def present_upgraded(res: pd.DataFrame, out, args, t0: float) -> int:
 
 def main_cases(argv=None) -> int:
     """Section 6.9: case A (10 m/s, 60 deg) and case B (10 m/s, 0 deg, turbulent) as time histories."""
-    args, out, t0 = _start(argv, main_cases.__doc__, sweep=False)
+    args, out, t0 = start_study(argv, main_cases.__doc__, sweep=False)
     return present_cases(compute_cases(args.quick), out, args, t0)
 
 
@@ -691,4 +643,4 @@ def present_cases(res: dict, out, args, t0: float) -> int:
                 "",
             ]
     md += [f"Run time: {time.perf_counter() - t0:.1f} s.", ""]
-    return _finish(out, "cases.md", md)
+    return finish_study(out, "cases.md", md)

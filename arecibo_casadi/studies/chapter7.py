@@ -13,7 +13,8 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from arecibo_casadi.report.tables import at_most, markdown_table, within  # noqa: E402
-from arecibo_casadi.studies.chapter6 import THESIS_NUMBER_TOL, _finish, _header, _start, _sweep  # noqa: E402
+from arecibo_casadi.studies import finish_study, start_study, sweep_cases  # noqa: E402
+from arecibo_casadi.studies.chapter6 import THESIS_NUMBER_TOL, chapter_header  # noqa: E402
 from arecibo_casadi.sweep import preset_where_missing  # noqa: E402
 
 #: (variable, column, values, tests) of table 7.1; 10 m/s toward 0 deg unless the variable is the speed
@@ -112,8 +113,8 @@ def _trend(values: np.ndarray) -> str:
 
 def main(argv=None) -> int:
     """Chapter 7: every test of table 7.1 (46-79) and table 7.7 regenerated from our numbers."""
-    args, out, t0 = _start(argv, main.__doc__)
-    res = _sweep(args, cases_sensitivity(args.quick), "sensitivity")  # computing: a case table in, a DataFrame out
+    args, out, t0 = start_study(argv, main.__doc__)
+    res = sweep_cases(args, cases_sensitivity(args.quick), "sensitivity")  # computing: a case table in, a DataFrame out
     return present(res, out, args, t0)
 
 
@@ -215,7 +216,7 @@ def present(res: pd.DataFrame, out, args, t0: float) -> int:
     peak_test = "?" if pd.isna(peak_row.test) else int(peak_row.test)
     cmp.to_csv(out / "table_7_7.csv", index=False)
     n_agree = int((cmp.agree == "yes").sum())
-    md = _header(
+    md = chapter_header(
         "Chapter 7: sensitivity analysis",
         "sensitivity",
         args,
@@ -243,7 +244,7 @@ def present(res: pd.DataFrame, out, args, t0: float) -> int:
         f"Run time: {time.perf_counter() - t0:.1f} s ({int(res.cached.sum())} of {len(res)} cases from the cache).",
         "",
     ]
-    return _finish(out, "sensitivity.md", md, args)
+    return finish_study(out, "sensitivity.md", md, args)
 
 
 main_sensitivity = main

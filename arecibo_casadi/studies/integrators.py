@@ -207,15 +207,15 @@ def stiffness_table(ns, quick: bool) -> pd.DataFrame:
 def evaluation_cost(ns) -> pd.DataFrame:
     """Cost of one right-hand-side evaluation: SX virtual machine, MX wrapper, jit-compiled C (-O1)."""
     from arecibo_casadi import original, solve_equilibrium
+    from arecibo_casadi.equilibrium import model_parameters
     from arecibo_casadi.model.assemble import build_system, structure_of
-    from arecibo_casadi.model.parameters import parameter_vector
 
     rows = []
     for n in ns:
         config = original().replace(n_elements=n)
         system = build_system(structure_of(config))
         x0 = solve_equilibrium(config).state
-        p = parameter_vector(config)
+        p = model_parameters(config)
         w = np.array([10.0, 0.0, 0.0])
         batch = 200
         X = np.tile(x0[:, None], (1, batch))

@@ -20,9 +20,8 @@ import numpy as np
 import pandas as pd
 
 from arecibo_casadi.config.presets import get_preset
-from arecibo_casadi.equilibrium import solve_equilibrium
+from arecibo_casadi.equilibrium import model_parameters, solve_equilibrium
 from arecibo_casadi.modal import modal_analysis
-from arecibo_casadi.model.parameters import parameter_vector
 from arecibo_casadi.model.wind import Ramp, SteadyWind, WindField
 from arecibo_casadi.report.tables import markdown_table
 from arecibo_casadi.studies import Steps, single_study_arguments, study_command
@@ -160,7 +159,7 @@ def compute_temperature(cases) -> pd.DataFrame:
         eqs = {dt: solve_equilibrium(cfg.replace(**{"network.temperature_change_k": dt})) for dt in (-DT_K, 0.0, DT_K)}
         fd = (eqs[DT_K].cm_position_m[2] - eqs[-DT_K].cm_position_m[2]) / (2 * DT_K)
         # the parameter vector is linear in the temperature change: its change per kelvin is exact
-        dp = parameter_vector(cfg.replace(**{"network.temperature_change_k": 1.0})) - parameter_vector(cfg)
+        dp = model_parameters(cfg.replace(**{"network.temperature_change_k": 1.0})) - model_parameters(cfg)
         dq, djack = sensitivity(eqs[0.0], dp)
         lay_cm_z = eqs[0.0].q.size - 4
         jack_fd = None

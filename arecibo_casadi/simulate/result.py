@@ -1,0 +1,205 @@
+"""The result of a wind run: :class:`Simulation` (time series, indicators, solver statistics; save and load)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    import pandas as pd  # imported where used: pandas costs 0.26 s of every command's start-up
+
+from arecibo_casadi.config.fields import AreciboConfig
+from arecibo_casadi.equilibrium import Equilibrium
+from arecibo_casadi.errors import ConfigError
+from arecibo_casadi.infra.provenance import dumps, provenance
+from arecibo_casadi.model.geometry import derive
+from arecibo_casadi.model.wind import Ramp, SteadyWind, WindField
+from arecibo_casadi.simulate.integrators import SolverOptions
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """A wind run: time series, indicators and solver statistics (SI units, see :mod:`.metrics`)."""
+
+    config: AreciboConfig
+    wind: WindField
+    integrator: str
+    options: SolverOptions
+    duration_s: float
+    output_step_s: float
+    times_s: np.ndarray  #: (n + 1,) from 0
+    states: np.ndarray  #: (nx, n + 1) absolute states x = [q; v]
+    frame: pd.DataFrame  #: one row per output time
+    indicators: pd.DataFrame  #: index metric; columns avg, rms, peak
+    stats: dict  #: solver counters, wall and build time
+    reference: Equilibrium | None  #: the zero-wind equilibrium (None for a run restored by :meth:`load`)
+    extras: dict = field(default_factory=dict)
+
+    @property
+    def wall_time_s(self) -> float:
+        return self.stats["wall_time_s"]
+
+    @property
+    def final_state(self) -> np.ndarray:
+        return self.states[:, -1]
+
+    def indicator_dict(self) -> dict:
+        return {m: {k: float(v) for k, v in row.items()} for m, row in self.indicators.iterrows()}
+
+    def summary(self) -> dict:
+        """JSON-ready: configuration, wind, ``indicators`` keyed by metric, ``solver`` statistics."""
+        w = self.wind
+        return {
+            "preset": self.config.name,
+            "n_elements": self.config.n_elements,
+            "wind_speed_m_s": w.mean.speed_m_s,
+            "wind_direction_deg": w.mean.direction_deg,
+            "ramp": None if w.ramp is None else asdict(w.ramp),
+            "turbulence": None if w.turbulence is None else asdict(w.turbulence),
+            "duration_s": self.duration_s,
+            "output_step_s": self.output_step_s,
+            "integrator": self.integrator,
+            "indicators": self.indicator_dict(),
+            "solver": dict(self.stats),
+            "warnings": self.warnings,
+            "provenance": provenance(
+                self.config,
+                integrator=self.integrator,
+                options=asdict(self.options),
+                duration_s=self.duration_s,
+                output_step_s=self.output_step_s,
+            ),
+        }
+
+    @property
+    def warnings(self) -> list[str]:
+        """A real cable above its breaking strength at any output time (the peak force at its tower top)."""
+        from arecibo_casadi.report.checks import cable_warnings
+
+        return cable_warnings(self.cable_peaks(), when=" at its peak")
+
+    def cable_peaks(self) -> list[dict]:
+        """Every cable group at its largest force over the run (force per real cable, N; utilisation; time, s)."""
+        from arecibo_casadi.model.loads import cable_groups
+        from arecibo_casadi.simulate.metrics import chain_label
+
+        d = derive(self.config)
+        groups = cable_groups(self.config, np.zeros(len(d.chains)), np.zeros(len(d.tiedowns)))
+        out = []
+        for g in groups:
+            column = self.frame[f"tension_per_real_cable_{chain_label(g['cable'])}_n"]
+            i = int(column.to_numpy().argmax())
+            peak = float(column.iloc[i])
+            out.append(
+                {
+                    **g,
+                    "tension_per_real_cable_n": peak,
+                    "utilisation": peak / g["breaking_strength_n"],
+                    "time_s": float(self.frame["time_s"].iloc[i]),
+                }
+            )
+        return out
+
+    def save(self, out_dir: str | Path, fmt: str = "csv") -> list[Path]:
+        """Write the time series (``timeseries.csv`` or ``.parquet``), ``indicators.csv`` and ``summary.json``
+        (with the configuration) into ``out_dir``."""
+        if fmt not in ("csv", "parquet"):
+            raise ConfigError("format", fmt, "csv or parquet")
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        from arecibo_casadi.report.folders import file_done
+
+        paths = []
+        if fmt == "parquet":
+            try:
+                import pyarrow  # noqa: F401
+            except ImportError as exc:
+                raise ConfigError("format", fmt, "csv, or parquet after `pip install pyarrow`") from exc
+            paths.append(out / "timeseries.parquet")
+            self.frame.to_parquet(paths[-1], index=False)
+        else:
+            paths.append(out / "timeseries.csv")
+            self.frame.to_csv(paths[-1], index=False)
+        file_done(paths[-1])
+        paths.append(out / "indicators.csv")
+        self.indicators.to_csv(paths[-1], index_label="metric")
+        file_done(paths[-1])
+        paths.append(out / "states.npz")
+        np.savez_compressed(paths[-1], times_s=self.times_s, states=self.states)
+        file_done(paths[-1])
+        paths.append(out / "summary.json")
+        paths[-1].write_text(dumps(self.summary(), indent=2))
+        file_done(paths[-1])
+        return paths
+
+    @classmethod
+    def load(cls, folder: str | Path) -> Simulation:
+        """The run :meth:`save` wrote into ``folder``: frame, indicators, states, configuration, wind, solver
+        settings and statistics, exactly. The reference equilibrium is not stored (``reference`` is None;
+        ``solve_equilibrium(sim.config)`` gives it)."""
+        import json
+
+        import pandas as pd
+
+        from arecibo_casadi.model.wind import Turbulence
+
+        folder = Path(folder)
+        summary_path = folder / "summary.json"
+        if not summary_path.is_file():
+            raise ConfigError("folder", str(folder), "a folder written by Simulation.save (with summary.json)")
+        summary = json.loads(summary_path.read_text())
+        if "events" in summary or not (folder / "indicators.csv").is_file():
+            what = (
+                "a failure run's folder (its timeseries.csv and cables.csv read with pandas)"
+                if "events" in summary
+                else "incomplete (no indicators.csv)"
+            )
+            raise ConfigError(
+                "folder", str(folder), f"a folder written by Simulation.save (with indicators.csv); this one is {what}"
+            )
+        prov = summary["provenance"]
+        config = AreciboConfig.from_dict(prov["config"])
+        if (folder / "timeseries.parquet").is_file():
+            frame = pd.read_parquet(folder / "timeseries.parquet")
+        else:
+            frame = pd.read_csv(folder / "timeseries.csv")
+        indicators_ = pd.read_csv(folder / "indicators.csv", index_col="metric")
+        indicators_.index.name = None
+        arrays = np.load(folder / "states.npz")
+        turb = summary.get("turbulence")
+        wind = WindField(
+            mean=SteadyWind(speed_m_s=summary["wind_speed_m_s"], direction_deg=summary["wind_direction_deg"]),
+            ramp=None if summary.get("ramp") is None else Ramp(**summary["ramp"]),
+            turbulence=None if turb is None else Turbulence(**turb),
+        )
+        options = SolverOptions(**prov["settings"]["options"])
+        return cls(
+            config=config,
+            wind=wind,
+            integrator=summary["integrator"],
+            options=options,
+            duration_s=float(summary["duration_s"]),
+            output_step_s=float(summary["output_step_s"]),
+            times_s=arrays["times_s"],
+            states=arrays["states"],
+            frame=frame,
+            indicators=indicators_,
+            stats=dict(summary["solver"]),
+            reference=None,
+            extras={"loaded_from": str(folder)},
+        )
+
+    def plot(self, out_dir: str | Path | None = None):
+        """Figures like figures 6.11 to 6.17: with no ``out_dir`` a dict name -> matplotlib Figure (nothing is
+        written); with ``out_dir`` the PNG files written there (a list of paths; the figures are closed)."""
+        from arecibo_casadi.report.plotting import plot_simulation, simulation_figures
+
+        return simulation_figures(self) if out_dir is None else plot_simulation(self, out_dir)
+
+
+def load_simulation(folder: str | Path) -> Simulation:
+    """The run that :meth:`Simulation.save` wrote into ``folder`` (see :meth:`Simulation.load`)."""
+    return Simulation.load(folder)

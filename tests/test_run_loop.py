@@ -1,0 +1,114 @@
+"""The one run loop (issue 24): every time-domain run goes through simulate/run.py, derived numbers are computed
+once per configuration, and the package's layout keeps its layering."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import arecibo_casadi as ac
+from arecibo_casadi.model.geometry import derive
+from arecibo_casadi.simulate.failure import CableBreak
+
+PACKAGE = Path(ac.__file__).parent
+
+
+def test_derive_runs_once_per_simulate_and_once_per_configuration_of_a_failure_run():
+    """One simulate derives its configuration once; a failure run once for the intact and once for the broken
+    network (the configuration of the statics after the break), however often the numbers are asked for."""
+    cfg = ac.upgraded()
+    derive.cache_clear()
+    ac.simulate(cfg, ac.SteadyWind(speed_m_s=10.0), 2.0)
+    assert derive.cache_info().misses == 1
+    derive.cache_clear()
+    ac.simulate_failure(cfg, ac.SteadyWind(speed_m_s=5.0), 2.0, breaks=[CableBreak.parse("T3:aux:1@1")])
+    assert derive.cache_info().misses == 2
+
+
+def test_issue24_height_mode_settle_comes_to_the_rootfinders_equilibrium():
+    """The settle runs with the parameters of the equilibrium it is checked against: in the 'height' mode, the
+    jack tension the rootfinder solved. Before the run loop it used the set tension and came to rest 0.27 m away."""
+    cfg = ac.upgraded().replace(
+        **{"network.tiedowns": "height", "network.temperature_change_k": 15.0, "network.backstay_expansion": True}
+    )
+    run = ac.settle(cfg, duration_s=150.0, extra_damping_per_s=0.5, output_step_s=1.0)
+    assert run.distance_from_equilibrium_m < 1e-6
+    assert run.settled
+
+
+def test_a_reference_of_another_configuration_is_refused():
+    """A run's parameters come from the equilibrium it starts from: one of another configuration is refused."""
+    eq = ac.solve_equilibrium(ac.original())
+    with pytest.raises(ac.ConfigError, match="reference"):
+        ac.simulate(ac.upgraded(), ac.CALM, 1.0, reference=eq)
+
+
+def test_the_code_fingerprint_covers_every_subpackage(tmp_path):
+    """Reports and cached cases are keyed by a hash of the whole package: a change in any subpackage changes it."""
+    import shutil
+
+    from arecibo_casadi.infra.provenance import PACKAGE_DIR, code_fingerprint
+
+    assert PACKAGE_DIR == PACKAGE.resolve()
+    copy = tmp_path / "pkg"
+    shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    before = code_fingerprint.__wrapped__(copy)
+    (copy / "model" / "cables.py").write_text((copy / "model" / "cables.py").read_text() + "\n# changed\n")
+    assert code_fingerprint.__wrapped__(copy) != before
+
+
+def _imports(path: Path) -> set[str]:
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("arecibo_casadi"):
+            names.add(node.module)
+            names.update(f"{node.module}.{a.name}" for a in node.names)
+        elif isinstance(node, ast.Import):
+            names.update(a.name for a in node.names if a.name.startswith("arecibo_casadi"))
+    return names
+
+
+#: what each layer may not import (the lower layers know nothing of the ones above them)
+FORBIDDEN = {
+    "config": ("model", "simulate", "equilibrium", "modal", "optimise", "sweep", "studies", "report", "peers", "cli"),
+    "model": ("simulate", "equilibrium", "modal", "optimise", "sweep", "studies", "report", "peers", "cli"),
+    "infra": ("model", "simulate", "equilibrium", "modal", "optimise", "sweep", "studies", "report", "peers", "cli"),
+}
+
+
+@pytest.mark.parametrize("layer", sorted(FORBIDDEN))
+def test_the_lower_layers_do_not_import_the_upper_ones(layer):
+    bad = []
+    for path in sorted((PACKAGE / layer).rglob("*.py")):
+        for name in _imports(path):
+            parts = name.split(".")
+            if len(parts) > 1 and parts[1] in FORBIDDEN[layer]:
+                bad.append(f"{path.relative_to(PACKAGE)} imports {name}")
+    assert not bad, bad
+
+
+def test_no_private_name_is_imported_across_modules():
+    bad = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("arecibo_casadi"):
+                private = [a.name for a in node.names if a.name.startswith("_") and not a.name.startswith("__")]
+                bad += [f"{path.relative_to(PACKAGE)}: {name}" for name in private]
+    assert not bad, bad
+
+
+def test_every_time_domain_run_uses_the_run_loop():
+    """Only simulate/run.py and the integrator layer call a runner; simulate, failure and settle build a RunLoop."""
+    for module in ("__init__", "failure", "settle"):
+        text = (PACKAGE / "simulate" / f"{module}.py").read_text()
+        assert "RunLoop(" in text and "make_runner" not in text and "ca.integrator" not in text, module
+
+
+def test_free_decay_on_the_run_loop_matches_the_states_it_started_from():
+    """A run from the equilibrium in calm air stays there (the loop's offset state and parameters are the
+    equilibrium's own)."""
+    run = ac.simulate(ac.upgraded(), ac.CALM, 2.0)
+    assert np.max(np.abs(run.states - run.states[:, :1])) < 1e-9
