@@ -16,7 +16,6 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import shutil
 import signal
 import sys
 import threading
@@ -287,8 +286,10 @@ def _refuse_step(args):
 def _refuse_jit(args):
     if args.integrator not in ("rk4", "radau5", "radau5-adaptive"):
         return f"only rk4, radau5 and radau5-adaptive are compiled, not {args.integrator}"
-    if shutil.which("gcc") is None:
-        return "no C compiler (gcc) on this machine's PATH"
+    from arecibo_casadi.infra.jit import compiler
+
+    if compiler() is None:
+        return "no C compiler (gcc on the PATH, or $CC) on this machine"
     return None
 
 
@@ -399,8 +400,14 @@ REFUSALS = {
 def _flag(parser: argparse.ArgumentParser, dest: str) -> str:
     for action in parser._actions:
         if action.dest == dest and action.option_strings:
-            return max(action.option_strings, key=len)
+            return long_flag(action)
     return "--" + dest.replace("_", "-")
+
+
+def long_flag(action: argparse.Action) -> str:
+    """The long name of a flag (``--jit`` of ``--jit/--no-jit``)."""
+    positive = [o for o in action.option_strings if not o.startswith("--no-")]
+    return max(positive or action.option_strings, key=len)
 
 
 def check_flags(args, parser: argparse.ArgumentParser) -> None:
@@ -415,10 +422,6 @@ def check_flags(args, parser: argparse.ArgumentParser) -> None:
 
 
 # --------------------------------------------------------------------------- output
-
-
-def emit(text: str = "") -> None:
-    print(text)
 
 
 def emit_json(obj) -> None:
@@ -1123,7 +1126,7 @@ def build_parser() -> argparse.ArgumentParser:
     p_mo.add_argument("--force", action="store_true", help="run even above the size limits")
     p_mo.set_defaults(func=cmd_modal)
 
-    from arecibo_casadi.simulate.integrators import INTEGRATORS
+    from arecibo_casadi.simulate.integrators import DEFAULT_INTEGRATOR, FAILURE_INTEGRATOR, INTEGRATORS
 
     p_si = add("simulate", help="time-domain wind run (chapter 6): indicators, time series, figures")
     add_config_arguments(p_si)
@@ -1140,7 +1143,12 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--harmonics", type=int, metavar="N", help="gust harmonics per component (default 200)")
     g.add_argument("--max-frequency", type=float, metavar="HZ", help="highest gust frequency (default 2)")
     g = p_si.add_argument_group("integrator")
-    g.add_argument("--integrator", choices=list(INTEGRATORS), default="cvodes-bdf", help="integrator")
+    g.add_argument(
+        "--integrator",
+        choices=list(INTEGRATORS),
+        help=f"integrator (left out: {DEFAULT_INTEGRATOR}, compiled where a C compiler exists; with cable failures "
+        f"{FAILURE_INTEGRATOR})",
+    )
     adaptive = [b for b in INTEGRATORS.values() if b.adaptive]
 
     def _defaults(attr: str) -> str:
@@ -1169,9 +1177,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     g.add_argument(
         "--jit",
-        action="store_true",
-        help="compile to C (seconds, once per model shape): the rk4 step, the radau5 stages, or the "
-        "whole radau5-adaptive loop (10-30x faster; kept in the on-disk cache)",
+        action=argparse.BooleanOptionalAction,
+        help="compile to C (seconds, once per model shape, kept in the on-disk cache): the rk4 step, the radau5 "
+        "stages, or the whole radau5-adaptive loop (10-30x faster); left out: radau5-adaptive compiles where a C "
+        "compiler exists, the others do not; --no-jit: never",
     )
     g = p_si.add_argument_group("cable failures (issue 14; docs/model.md N30)")
     g.add_argument(
@@ -1300,6 +1309,11 @@ def main(argv: list[str] | None = None) -> int:
         signal.signal(signal.SIGINT, recording_handler)
     try:
         args = parser.parse_args(argv)
+        if getattr(args, "command", None) == "simulate" and args.integrator is None:
+            from arecibo_casadi.simulate.integrators import DEFAULT_INTEGRATOR, FAILURE_INTEGRATOR
+
+            # the default by what runs (a flag left out is the function's default, named here so the checks see it)
+            args.integrator = FAILURE_INTEGRATOR if _failure_run(args) else DEFAULT_INTEGRATOR
         check_flags(args, parser)
         code = args.func(args)
         sys.stdout.flush()  # inside the boundary: a closed pipe shows here, not at interpreter exit

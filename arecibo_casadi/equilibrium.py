@@ -89,7 +89,7 @@ class Equilibrium:
 
     @property
     def first_element_tension_n(self) -> np.ndarray:
-        """Tension of elements 1, 6, 11 (the lumped cable at each tower top), N."""
+        """Tension of each chain's first element (the one at its tower top), N."""
         return self.tensions_n[:, 0]
 
     @property

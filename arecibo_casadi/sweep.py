@@ -600,26 +600,23 @@ def run_sweep(
 
     pool = None
     futures: list = []
+    n_workers = workers if workers is not None else (os.cpu_count() or 1)
     try:
-        if not todo:
-            pass
-        elif client is not None:
+        if todo and client is not None:
             from dask.distributed import as_completed as dask_completed
 
             futures = client.map(run_case, [rows[i] for i in todo], pure=False)
             index = {f.key: i for f, i in zip(futures, todo, strict=True)}
             for fut in dask_completed(futures):
                 finish(index[fut.key], fut.result())
-        else:
-            n = workers if workers is not None else (os.cpu_count() or 1)
-            if n == 1 or len(todo) == 1:
-                for i in todo:
-                    finish(i, run_case(rows[i]))
-            else:
-                pool = ProcessPoolExecutor(max_workers=min(n, len(todo)), initializer=_worker_init)
-                pending = {pool.submit(run_case, rows[i]): i for i in todo}
-                for fut in as_completed(pending):
-                    finish(pending[fut], fut.result())
+        elif todo and (n_workers == 1 or len(todo) == 1):
+            for i in todo:
+                finish(i, run_case(rows[i]))
+        elif todo:
+            pool = ProcessPoolExecutor(max_workers=min(n_workers, len(todo)), initializer=_worker_init)
+            pending = {pool.submit(run_case, rows[i]): i for i in todo}
+            for fut in as_completed(pending):
+                finish(pending[fut], fut.result())
     except KeyboardInterrupt:
         if client is not None:
             client.cancel(futures)

@@ -260,7 +260,10 @@ def test_exit_130_interrupt_mapping(monkeypatch, capsys):
 @pytest.mark.parametrize(
     "argv",
     [
-        ["simulate", "--elements", "20", "--wind-speed", "10", "--duration", "70"],  # CVODES (C++ inside)
+        # CVODES (C++ inside)
+        ["simulate", "--elements", "20", "--wind-speed", "10", "--integrator", "cvodes-bdf", "--duration", "70"],
+        # the compiled adaptive Radau, the default (C inside, called through ctypes)
+        ["simulate", "--elements", "40", "--wind-speed", "10", "--duration", "600", "--force"],
         ["simulate", "--elements", "20", "--wind-speed", "10", "--integrator", "scipy-radau", "--duration", "200"],
         ["settle", "--elements", "10", "--duration", "1000", "--force"],
     ],
@@ -385,7 +388,7 @@ def test_study_all_passes_sweep_options_to_the_sweep_studies_only(monkeypatch):
 
 
 def test_jit_without_a_compiler_is_one_line(monkeypatch, capsys):
-    monkeypatch.setattr(cli.shutil, "which", lambda name: None)
+    monkeypatch.setenv("CC", "/nonexistent/arecibo-test-cc")
     assert cli.main(["simulate", "--integrator", "rk4", "--jit", "--duration", "1"]) == 2
     assert "no C compiler" in _one_line(capsys.readouterr().err)
 

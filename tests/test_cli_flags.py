@@ -100,7 +100,7 @@ FLAGS = {
         "--rtol": ([], "1e-7", "call"),
         "--atol": ([], "1e-8", "call"),
         "--step": (["--integrator", "rk4"], "0.005", "call"),
-        "--max-order": ([], "3", "call"),
+        "--max-order": (["--integrator", "cvodes-bdf"], "3", "call"),
         "--jit": (["--integrator", "rk4"], None, "call"),
         "--break-cable": ([], "T3:main:1@1", "call"),
         "--cascade": ([], None, "call"),
@@ -183,7 +183,7 @@ REFUSED = [
     ("simulate", ["--rtol", "1e-6", "--integrator", "rk4"], "--rtol"),
     ("simulate", ["--atol", "1e-6", "--integrator", "radau5"], "--atol"),
     ("simulate", ["--step", "0.01"], "--step"),
-    ("simulate", ["--jit"], "--jit"),
+    ("simulate", ["--jit", "--integrator", "cvodes-bdf"], "--jit"),
     ("simulate", ["--format", "csv"], "--format"),
     ("simulate", ["--format", "csv", "--out", "x", "--cascade"], "--format"),
     ("simulate", ["--failure-threshold", "0.9"], "--failure-threshold"),
@@ -236,7 +236,7 @@ def _subparsers(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentP
 
 
 def _options(sub: argparse.ArgumentParser) -> set[str]:
-    return {max(a.option_strings, key=len) for a in sub._actions if a.option_strings and a.dest != "help"}
+    return {cli.long_flag(a) for a in sub._actions if a.option_strings and a.dest != "help"}
 
 
 def _canonical(obj):
@@ -362,7 +362,7 @@ def test_every_valued_flag_refuses_a_bad_value_in_one_line(capsys, command, bad)
     for action in sub._actions:
         if not action.option_strings or action.dest in ("help", "out", "cache_dir") or action.nargs == 0:
             continue
-        flag = max(action.option_strings, key=len)
+        flag = cli.long_flag(action)
         needs, _, _ = FLAGS[command][flag]
         code = cli.main(BASE[command] + needs + [flag, bad])
         err = capsys.readouterr().err.strip()

@@ -34,8 +34,8 @@ def test_item1_ctrl_c_during_post_processing_is_exit_130_not_a_traceback(monkeyp
         signal.raise_signal(signal.SIGINT) if threading.current_thread() is threading.main_thread() else None
         raise NotImplementedError("Wrong number or type of arguments for function 'Function_call'")
 
-    monkeypatch.setattr(sim_module, "time_series", interrupted_time_series)
-    monkeypatch.setattr(metrics, "time_series", interrupted_time_series)
+    monkeypatch.setattr(sim_module, "time_series_columns", interrupted_time_series)
+    monkeypatch.setattr(metrics, "time_series_columns", interrupted_time_series)
     code = cli.main(["simulate", "--duration", "1"])
     line = _one_line(capsys.readouterr().err)
     assert code == 130 and "interrupted" in line and "post-processing" in line, line

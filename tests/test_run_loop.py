@@ -112,3 +112,35 @@ def test_free_decay_on_the_run_loop_matches_the_states_it_started_from():
     equilibrium's own)."""
     run = ac.simulate(ac.upgraded(), ac.CALM, 2.0)
     assert np.max(np.abs(run.states - run.states[:, :1])) < 1e-9
+
+
+def test_the_default_integrator_is_the_compiled_adaptive_radau(capsys):
+    """A run without an integrator named takes the fastest validated one, compiled where a compiler exists."""
+    from arecibo_casadi.infra.jit import compiler
+
+    run = ac.simulate(ac.original(), ac.SteadyWind(speed_m_s=10.0), 2.0)
+    assert run.integrator == "radau5-adaptive"
+    assert run.stats["compiled"] is (compiler() is not None)
+
+
+def test_without_a_compiler_the_default_runs_its_python_loop_with_one_line(monkeypatch, capsys):
+    from arecibo_casadi.simulate import integrators
+
+    monkeypatch.setenv("CC", "/nonexistent/arecibo-test-cc")
+    monkeypatch.setattr(integrators, "_warned_no_compiler", False)
+    run = ac.simulate(ac.original(), ac.SteadyWind(speed_m_s=10.0), 1.0)
+    again = ac.simulate(ac.original(), ac.SteadyWind(speed_m_s=10.0), 1.0)
+    assert run.stats["compiled"] is False and again.stats["compiled"] is False
+    err = capsys.readouterr().err
+    assert err.count("no C compiler") == 1 and len(err.strip().splitlines()) == 1
+
+
+def test_the_cli_default_is_radau5_adaptive_and_cvodes_bdf_for_failure_runs(capsys):
+    import json
+
+    from arecibo_casadi import cli
+
+    assert cli.main(["simulate", "--duration", "1", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["integrator"] == "radau5-adaptive"
+    assert cli.main(["simulate", "--duration", "2", "--break-cable", "T1:main:1@1", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["solver"]["integrator"] == "cvodes-bdf"

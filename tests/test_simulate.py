@@ -179,7 +179,7 @@ def test_solver_failure_raises_with_time_reached_and_message(eq0):
         ({"integrator": "rk4", "rtol": 1e-6}, "rtol"),
         ({"integrator": "rk4", "step_s": 0.2}, "step_s"),
         ({"rtol": 2.0}, "rtol"),
-        ({"jit": True}, "jit"),
+        ({"integrator": "cvodes-bdf", "jit": True}, "jit"),
         ({"x0": np.zeros(3)}, "x0"),
         ({"extra_damping_per_s": -1.0}, "extra_damping_per_s"),
     ],

@@ -5,11 +5,11 @@ raises :class:`~arecibo_casadi.errors.ConfigError` naming the field and its
 valid range, before any CasADi graph is built. Thesis units (inches, tons) are
 converted in :mod:`arecibo_casadi.config.presets` only.
 
-Structural fields (``n_elements``, ``gregorian``, ``tower_top_model``,
-``cable_drag_law``, ``cable_drag_diameter``, ``k_eff_mode``, ``cables.damping_law``) change the
-CasADi graph; every other number becomes an entry of the CasADi parameter
-vector (:mod:`arecibo_casadi.model.parameters`), so one built system serves a
-whole sweep.
+The fields that shape the CasADi graph are those of
+:func:`arecibo_casadi.model.assemble.structure_of` (the one place that reads them): ``n_elements``,
+``aero.gregorian``, ``tower_top_model``, ``aero.cable_drag_law``, ``cables.damping_law``, and the network's chains
+and tiedowns (their towers, count and mode, from ``cables`` and ``network``); every other number becomes an entry of
+the CasADi parameter vector (:mod:`arecibo_casadi.model.parameters`), so one built system serves a whole sweep.
 """
 
 from __future__ import annotations
@@ -93,11 +93,6 @@ class CableConfig:
             self.n_per_tower * math.pi * self.diameter_m**2 / 4
             + self.n_auxiliary * math.pi * self.auxiliary_diameter_m**2 / 4
         )
-
-    @property
-    def single_cable_area_share(self) -> float:
-        """Share of the lumped tension carried by one real main cable (equal strain)."""
-        return (math.pi * self.diameter_m**2 / 4) / self.area_m2
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -207,7 +202,6 @@ class PlatformConfig:
 
     mass_kg: float = 550_000.0
     side_m: float = 65.84
-    triangle_height_m: float = 57.02
     depth_m: float = 9.14
     attach_radius_m: float = 38.01
     inertia_kg_m2: tuple[float, float, float] | None = None
@@ -215,7 +209,6 @@ class PlatformConfig:
     def __post_init__(self):
         check_range("platform.mass_kg", self.mass_kg, 0.0, 1.0e8)
         check_range("platform.side_m", self.side_m, 0.0, 1000.0)
-        check_range("platform.triangle_height_m", self.triangle_height_m, 0.0, 1000.0)
         check_range("platform.depth_m", self.depth_m, 0.0, 1000.0)
         check_range("platform.attach_radius_m", self.attach_radius_m, 0.0, 2000.0)
         if self.inertia_kg_m2 is not None:
@@ -546,8 +539,12 @@ class AreciboConfig:
                         sub["k_eff_n_per_m"] = math.inf
                     if "geometry" in sub:
                         sub["geometry"] = tuple(TowerGeometry(**g) for g in sub["geometry"])
-                if key == "platform" and sub.get("inertia_kg_m2") is not None:
-                    sub["inertia_kg_m2"] = tuple(sub["inertia_kg_m2"])
+                if key == "platform":
+                    # a field the model never used (the triangle's height follows from its side), in files and
+                    # run folders written before it was removed: read, and dropped
+                    sub.pop("triangle_height_m", None)
+                    if sub.get("inertia_kg_m2") is not None:
+                        sub["inertia_kg_m2"] = tuple(sub["inertia_kg_m2"])
                 if key == "network":
                     if "removed" in sub:
                         sub["removed"] = tuple(sub["removed"])

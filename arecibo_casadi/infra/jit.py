@@ -81,10 +81,6 @@ def compile_shared(sources: dict[str, str], commands: list[list[str]], target: P
     return time.perf_counter() - t0
 
 
-#: seconds spent compiling in this process by :func:`compiled_function` (0 when every library came from the cache)
-COMPILE_SECONDS = {"total": 0.0}
-
-
 def compiled_function(f: ca.Function, *flags: str) -> ca.Function:
     """``f`` compiled with ``flags`` into the shared cache and loaded (``casadi.external``); same inputs and outputs.
 
@@ -99,7 +95,7 @@ def compiled_function(f: ca.Function, *flags: str) -> ca.Function:
     key = hashlib.sha256("\0".join([source, " ".join(flags), cc, ca.__version__]).encode()).hexdigest()[:24]
     target = compiled_root() / f"fn-{f.name()}-{key}.so"
     if not target.exists():
-        COMPILE_SECONDS["total"] += compile_shared(
+        compile_shared(
             {"f.c": source},
             [["{cc}", *flags, "-fPIC", "-shared", "f.c", "-o", "lib.so", "-lm"]],
             target,

@@ -16,8 +16,6 @@ import casadi as ca
 
 from arecibo_casadi.model.aero import cable_element_drag
 
-#: the damping laws of an element's dashpot (``cables.damping_law``; docs/model.md E3, N21)
-DAMPING_LAWS = ("thesis", "material", "literal")
 #: the element count at which the material law is calibrated to equal the thesis's (the thesis ran 5)
 MATERIAL_CALIBRATION_ELEMENTS = 5
 

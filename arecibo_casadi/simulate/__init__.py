@@ -24,8 +24,8 @@ from arecibo_casadi.errors import ConfigError
 from arecibo_casadi.infra.interrupt import set_phase
 from arecibo_casadi.model.assemble import structure_of
 from arecibo_casadi.model.wind import CALM, SteadyWind, WindField
-from arecibo_casadi.simulate.integrators import INTEGRATORS, SolverOptions, get_backend
-from arecibo_casadi.simulate.metrics import INDICATOR_METRICS, indicators, time_series
+from arecibo_casadi.simulate.integrators import DEFAULT_INTEGRATOR, INTEGRATORS, SolverOptions, get_backend
+from arecibo_casadi.simulate.metrics import INDICATOR_METRICS, indicator_values, time_series_columns
 from arecibo_casadi.simulate.problem import ProblemShape, build_problem
 from arecibo_casadi.simulate.result import Simulation, load_simulation
 from arecibo_casadi.simulate.run import RunLoop, as_wind_field, chunk_sizes, output_steps, run_parameters
@@ -36,13 +36,13 @@ def simulate(
     wind: SteadyWind | WindField = CALM,
     duration_s: float = 70.0,
     *,
-    integrator: str = "cvodes-bdf",
+    integrator: str = DEFAULT_INTEGRATOR,
     output_step_s: float = 0.1,
     rtol: float | None = None,
     atol: float | None = None,
     step_s: float | None = None,
     max_order: int | None = None,
-    jit: bool = False,
+    jit: bool | None = None,
     max_steps: int = 50_000_000,
     x0: np.ndarray | None = None,
     reference: Equilibrium | None = None,
@@ -106,7 +106,7 @@ def simulate(
     set_phase(f"post-processing (the {duration_s:g} s run was complete)")
     times = output_step_s * np.arange(n_out + 1)
     states = Z + x_start[:, None]
-    frame = time_series(structure, times, states, wind_field.velocity(times), p, reference)
+    data = time_series_columns(structure, times, states, wind_field.velocity(times), p, reference)
     return Simulation(
         config=config,
         wind=wind_field,
@@ -116,8 +116,8 @@ def simulate(
         output_step_s=float(output_step_s),
         times_s=times,
         states=states,
-        frame=frame,
-        indicators=indicators(frame),
+        data=data,
+        indicator_values=indicator_values(data),
         stats=loop.solver_stats(wall, duration_s),
         reference=reference,
     )

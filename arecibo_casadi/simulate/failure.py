@@ -33,7 +33,7 @@ from arecibo_casadi.model.assemble import structure_of
 from arecibo_casadi.model.geometry import derive
 from arecibo_casadi.model.loads import group_index
 from arecibo_casadi.model.wind import CALM, SteadyWind, WindField
-from arecibo_casadi.simulate.integrators import SolverOptions, get_backend
+from arecibo_casadi.simulate.integrators import FAILURE_INTEGRATOR, SolverOptions, get_backend
 from arecibo_casadi.simulate.metrics import chain_label, mapped_outputs, time_series
 from arecibo_casadi.simulate.problem import IDLE_EVENT, ProblemShape, build_problem, chain_scales
 from arecibo_casadi.simulate.run import RunLoop, as_wind_field, output_steps, run_parameters
@@ -287,13 +287,13 @@ def simulate_failure(
     threshold: float | dict = 1.0,
     rupture_s: float = RUPTURE_S,
     collapse_drop_m: float = COLLAPSE_DROP_M,
-    integrator: str = "cvodes-bdf",
+    integrator: str = FAILURE_INTEGRATOR,
     output_step_s: float = OUTPUT_STEP_S,
     rtol: float | None = None,
     atol: float | None = None,
     step_s: float | None = None,
     max_order: int | None = None,
-    jit: bool = False,
+    jit: bool | None = None,
     extra_damping_per_s: float = 0.0,
 ) -> FailureRun:
     """Run ``config`` with the cable ``breaks`` (and, with ``cascade``, every break they lead to).
@@ -306,6 +306,7 @@ def simulate_failure(
     to represent capacity lost to socket damage.
     """
     from arecibo_casadi.equilibrium import solve_equilibrium
+
     # every check before any graph is built
     given = as_wind_field(wind)
     # from the static equilibrium under the mean wind: no ramp (the failures are the transient; gusts act from 0)
@@ -320,243 +321,27 @@ def simulate_failure(
         raise ConfigError("collapse_drop_m", collapse_drop_m, "a distance > 0 m")
     thresholds = _thresholds(config, threshold)
     slots = cable_slots(config)
-    intact = [True] * len(slots)
-    remaining = {}
-    for s_ in slots:
-        remaining[s_.tower, s_.kind] = remaining.get((s_.tower, s_.kind), 0) + 1
-    for b in breaks:
-        if not 0 < b.time_s < duration_s:
-            raise ConfigError("break-cable", b.label, f"a break time inside the run, (0, {duration_s:g}) s")
-        steps = b.time_s / output_step_s
-        if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
-            raise ConfigError(
-                "break-cable", b.label, f"a break time on the output grid (a multiple of {output_step_s:g} s)"
-            )
-        if b.side is not None and not any(
-            s_.tower == b.tower and s_.kind == "aux" and s_.side == b.side for s_ in slots
-        ):
-            raise ConfigError("break-cable", b.label, f"an auxiliary that T{b.tower + 1} has (as-built layout)")
-        remaining[b.tower, b.kind] = remaining.get((b.tower, b.kind), 0) - b.count
-        if remaining[b.tower, b.kind] < 0:
-            raise ConfigError(
-                "break-cable", b.label, f"at most the {b.kind} cables T{b.tower + 1} has ({b.count} asked)"
-            )
-
-    for sl in slips:
-        for edge in (sl.time_s, sl.time_s + sl.duration_s):
-            steps = edge / output_step_s
-            if not 0 < edge < duration_s or abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
-                raise ConfigError(
-                    "socket-slip", sl.label, f"start and end inside the run, on the output grid ({output_step_s:g} s)"
-                )
-        have = sum(1 for s_ in slots if s_.tower == sl.tower and s_.kind == sl.kind)
-        asked = sum(1 for o in slips if o.tower == sl.tower and o.kind == sl.kind)
-        if asked > have:
-            raise ConfigError(
-                "socket-slip",
-                sl.label,
-                f"at most {have} slip(s) of {sl.kind} cables at T{sl.tower + 1} (one per cable; {asked} given)",
-            )
+    _check_events(slots, breaks, slips, duration_s, output_step_s)
 
     t_wall = time.perf_counter()
     set_phase("building the graph")
     reference = solve_equilibrium(config)
     before = solve_equilibrium(config, field_.mean, reference=reference) if field_.mean.speed_m_s else reference
-    structure = structure_of(config)
-    chains = derive(config).chains
-    slip_rows = []
-    slipped: list[int] = []
-    for sl in slips:
-        # the slipping cable: the first one of its tower and kind that breaks would take (as-built: side b first)
-        # and has not slipped yet (each slip is its own cable)
-        k_slip = next(
-            k for k, s_ in enumerate(slots) if s_.tower == sl.tower and s_.kind == sl.kind and k not in slipped
-        )
-        slipped.append(k_slip)
-        s_ = slots[k_slip]
-        l_u = chains[s_.chain].unstretched_length_m
-        slip_rows.append((s_.chain, [sl.time_s, sl.duration_s, 0.0, 0.0, s_.area_fraction * sl.amount_m / l_u]))
-    shape = ProblemShape(
-        structure, field_.n_harmonics, tuple(s_.chain for s_ in slots) + tuple(c for c, _ in slip_rows)
-    )
-    problem = build_problem(shape)
+    run = _Cascade(config, field_, slots, breaks, slips, rupture_s, reference, before)
     # the parameters the zero-wind equilibrium holds at, as in simulate: the 'height' mode's jacks keep the tension
     # it solved (they act every two minutes, not within a failure run's seconds)
-    p = run_parameters(reference, extra_damping_per_s)
-    events = np.tile(IDLE_EVENT, (len(slots) + len(slip_rows), 1))
-    for k, (_, row) in enumerate(slip_rows):
-        events[len(slots) + k] = row
-    x_ref = before.state
-    start_z = before.cm_position_m[2]
-    P = problem.parameters(x_ref, 0.0, field_.parameters(), p, events)
-
+    run.p = run_parameters(reference, extra_damping_per_s)
     # every failure run's step goes through the one run loop; a collapsing platform's state is physical until the
     # drop cuts the run, so only a non-finite state is a blow-up here
-    loop = RunLoop(problem, backend, options, P, f"{integrator} failure run", blow_up_limit=math.inf)
-
-    def advance(z, t0, dt, n):
-        return loop.advance(z, t0, dt, n, P=problem.parameters(x_ref, t0, field_.parameters(), p, events))
-
-    def break_slots(tower, kind, count, t, cause, utilisation=None, slot=None, side=None):
-        taken = []
-        for k, s_ in enumerate(slots):
-            if len(taken) == count:
-                break
-            if side is not None and s_.side != side:
-                continue
-            if intact[k] and s_.tower == tower and s_.kind == kind and slot in (None, k):
-                intact[k] = False
-                events[k] = [t, rupture_s, s_.area_fraction, s_.drag_fraction, 0.0]
-                taken.append(k)
-        if taken:
-            named = side if side is not None else slots[taken[0]].side if slot is not None else None
-            record.append(
-                {
-                    "time_s": t,
-                    "cable": f"T{tower + 1}:{kind}:{named or len(taken)}",
-                    "cause": cause,
-                    "utilisation": utilisation,
-                }
-            )
-        if len(taken) < count:
-            # a scheduled break of cables the cascade already broke: nothing more breaks
-            record.append(
-                {
-                    "time_s": t,
-                    "cable": f"T{tower + 1}:{kind}:{count - len(taken)}",
-                    "cause": f"{cause}, already broken by the cascade",
-                    "utilisation": None,
-                }
-            )
-        # the removal counts what did break, once (a scheduled and a threshold break at one step are one cable)
-        broken_keys.extend((slots[k].tower, slots[k].kind, slots[k].side) for k in taken)
-        return taken
-
-    groups = group_index(config)
-    strengths = {(int(g["tower"][1]) - 1, g["kind"]): g["strength"] for g in groups if g["kind"] != "tiedown"}
-
-    def utilisation_now(z_cols, times):
-        """(per slot utilisation, shape (slots, n)) of the intact cables at the given states."""
-        x = z_cols + x_ref[:, None]
-        scales = np.array(
-            [chain_scales(t, events.ravel(), shape.event_chains, len(structure.chain_towers))[0] for t in times]
-        ).T
-        pm = _parameter_columns(problem, p, events, times, shape)
-        w = np.tile(field_.mean.vector(), (x.shape[1], 1)).T
-        top = np.asarray(mapped_outputs(structure, x.shape[1])(x=x, w=w, p=pm)["tower_top_force"])
-        top = top.reshape(-1, x.shape[1])
-        u = np.zeros((len(slots), x.shape[1]))
-        for k, s_ in enumerate(slots):
-            if intact[k]:
-                area_one = s_.area_fraction  # of the chain's original area
-                u[k] = top[s_.chain] * area_one / scales[s_.chain] / strengths[s_.tower, s_.kind]
-        return u
-
-    record: list[dict] = []
-    pending = sorted(breaks, key=lambda b: b.time_s)
-    times = [0.0]
-    cols = [np.zeros(problem.nx)]
-    z = np.zeros(problem.nx)
-    k_out = 0  # output index of the current time
-    status, message = "survived", f"survived {duration_s:g} s"
-    h = output_step_s
-    broken_keys: list[tuple[int, str, str | None]] = []
-    cm_z = structure.state_layout.cm.start + 2
-    after = before
-    rupture_pending = False
-
-    def started_slips(t):
-        return [sl for sl in slips if sl.time_s <= t + 1e-12]
-
+    loop = RunLoop(run.problem, backend, options, run.parameters(0.0), f"{integrator} failure run", math.inf)
+    run.loop = loop
     set_phase("integration")
     with sigint_guard():
-        while k_out < n_out:
-            t = round(k_out * h, 12)
-            for b in [b for b in pending if abs(b.time_s - t) <= 1e-9 * max(1.0, t)]:
-                pending.remove(b)
-                if break_slots(b.tower, b.kind, b.count, t, "scheduled", side=b.side):
-                    rupture_pending = True
-            if rupture_pending:
-                rupture_pending = False
-                # the static network after the break: does it still hold the platform?
-                try:
-                    after = solve_equilibrium(
-                        _removal_config(config, broken_keys, started_slips(t)), field_.mean, reference=reference
-                    )
-                except ConvergenceError:
-                    after = None
-                    if cascade:
-                        last = record[-1]
-                        why = f" (utilisation {last['utilisation']:.3f})" if last["utilisation"] is not None else ""
-                        status = "collapse"
-                        message = (
-                            f"collapse at t = {t:.3f} s after {last['cable']} broke{why}: "
-                            "no static equilibrium for the remaining network"
-                        )
-                        break
-                # the rupture, and the rest of the output step, each integrated on its own (no step straddles a kink)
-                z = advance(z, t, rupture_s, 1)[:, -1]
-                if h - rupture_s > 1e-12 * h:
-                    z = advance(z, t + rupture_s, h - rupture_s, 1)[:, -1]
-                k_out += 1
-                times.append(round(k_out * h, 12))
-                cols.append(z)
-                continue
-            edges = [int(round(b.time_s / h)) for b in pending]
-            edges += [int(round(e / h)) for sl in slips for e in (sl.time_s, sl.time_s + sl.duration_s)]
-            next_break = min((e for e in edges if e > k_out), default=n_out)
-            n = max(1, min(CHUNK_OUTPUTS, next_break - k_out, n_out - k_out))
-            Z = advance(z, t, h, n)
-            ts = np.round(h * np.arange(k_out + 1, k_out + n + 1), 12)
-            keep, stop = n, None
-            drop = start_z - (Z[cm_z] + x_ref[cm_z])
-            if np.any(drop > collapse_drop_m):
-                i = int(np.argmax(drop > collapse_drop_m))
-                keep = i + 1
-                stop = ("collapse", f"collapse at t = {ts[i]:.3f} s: the platform fell more than {collapse_drop_m:g} m")
-            if cascade:
-                u = utilisation_now(Z[:, :keep], ts[:keep])
-                over = np.zeros(u.shape, dtype=bool)
-                for k, s_ in enumerate(slots):
-                    if intact[k]:
-                        over[k] = u[k] >= thresholds[s_.tower, s_.kind]
-                hit = np.any(over, axis=0)
-                if np.any(hit):
-                    i = int(np.argmax(hit))
-                    keep, stop = i + 1, None
-                    # the most utilised cable goes first; the others are checked again after its rupture
-                    k_first = max((k for k in range(len(slots)) if over[k, i]), key=lambda k: u[k, i])
-                    s_ = slots[k_first]
-                    break_slots(s_.tower, s_.kind, 1, float(ts[i]), "threshold", float(u[k_first, i]), slot=k_first)
-                    rupture_pending = True
-            times += list(ts[:keep])
-            cols += list(Z[:, :keep].T)
-            z = Z[:, keep - 1]
-            k_out += keep
-            if stop is not None:
-                status, message = stop
-                break
-
+        status, message = run.integrate(n_out, output_step_s, cascade, thresholds, collapse_drop_m)
     wall = time.perf_counter() - t_wall
+
     set_phase("post-processing (the failure run was complete)")
-    times_a = np.array(times)
-    states = np.column_stack(cols) + x_ref[:, None]
-    pm = _parameter_columns(problem, p, events, times_a, shape)
-    scales = np.array(
-        [chain_scales(t, events.ravel(), shape.event_chains, len(structure.chain_towers))[0] for t in times_a]
-    ).T
-    frame = time_series(structure, times_a, states, field_.velocity(times_a), pm, reference, area_scale=scales)
-    if slips and status != "collapse":
-        # the statics after every break and every slip
-        try:
-            after = solve_equilibrium(_removal_config(config, broken_keys, slips), field_.mean, reference=reference)
-        except ConvergenceError:
-            after = None
-    for sl in slips:
-        record.append({"time_s": sl.time_s, "cable": sl.label, "cause": "socket slip", "utilisation": None})
-    record.sort(key=lambda e: e["time_s"])
-    t_first = min((e["time_s"] for e in record), default=None)
-    group_table = _group_table(config, frame, slots, intact, before, after, t_first)
+    frame, after, group_table = run.results(status)
     if status == "survived" and not cascade and len(group_table) and (group_table.utilisation_peak > 1.0).any():
         message += " (the platform stood, with a cable above its breaking strength: without cascade none breaks)"
     solver = {
@@ -565,6 +350,7 @@ def simulate_failure(
         "output_step_s": output_step_s,
         "n_steps": loop.stats.n_steps,
         "n_rhs_evals": loop.stats.n_rhs_evals,
+        "compiled": loop.solver_stats(wall, duration_s)["compiled"],
         "wall_time_s": wall,
         "settings": {
             "integrator": integrator,
@@ -586,8 +372,267 @@ def simulate_failure(
         },
     }
     return FailureRun(
-        config, field_, times_a, states, frame, record, status, message, before, after, group_table, solver
+        config, field_, run.times_s, run.states, frame, run.record, status, message, before, after, group_table, solver
     )
+
+
+def _check_events(slots, breaks, slips, duration_s: float, output_step_s: float) -> None:
+    """ConfigError for a break or slip outside the run or off the output grid, or of more cables than there are."""
+    remaining: dict = {}
+    for s_ in slots:
+        remaining[s_.tower, s_.kind] = remaining.get((s_.tower, s_.kind), 0) + 1
+    for b in breaks:
+        if not 0 < b.time_s < duration_s:
+            raise ConfigError("break-cable", b.label, f"a break time inside the run, (0, {duration_s:g}) s")
+        steps = b.time_s / output_step_s
+        if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
+            raise ConfigError(
+                "break-cable", b.label, f"a break time on the output grid (a multiple of {output_step_s:g} s)"
+            )
+        if b.side is not None and not any(
+            s_.tower == b.tower and s_.kind == "aux" and s_.side == b.side for s_ in slots
+        ):
+            raise ConfigError("break-cable", b.label, f"an auxiliary that T{b.tower + 1} has (as-built layout)")
+        remaining[b.tower, b.kind] = remaining.get((b.tower, b.kind), 0) - b.count
+        if remaining[b.tower, b.kind] < 0:
+            raise ConfigError(
+                "break-cable", b.label, f"at most the {b.kind} cables T{b.tower + 1} has ({b.count} asked)"
+            )
+    for sl in slips:
+        for edge in (sl.time_s, sl.time_s + sl.duration_s):
+            steps = edge / output_step_s
+            if not 0 < edge < duration_s or abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
+                raise ConfigError(
+                    "socket-slip", sl.label, f"start and end inside the run, on the output grid ({output_step_s:g} s)"
+                )
+        have = sum(1 for s_ in slots if s_.tower == sl.tower and s_.kind == sl.kind)
+        asked = sum(1 for o in slips if o.tower == sl.tower and o.kind == sl.kind)
+        if asked > have:
+            raise ConfigError(
+                "socket-slip",
+                sl.label,
+                f"at most {have} slip(s) of {sl.kind} cables at T{sl.tower + 1} (one per cable; {asked} given)",
+            )
+
+
+class _Cascade:
+    """The state of one failure run: which cables are intact, the event rows of the graph, the record of what
+    broke, and the integrated history (displacements from the start state ``before``)."""
+
+    def __init__(self, config, field_, slots, breaks, slips, rupture_s, reference, before):
+        self.config, self.field, self.slots, self.slips, self.rupture_s = config, field_, slots, slips, rupture_s
+        self.reference, self.before, self.after = reference, before, before
+        self.structure = structure_of(config)
+        self.intact = [True] * len(slots)
+        self.pending = sorted(breaks, key=lambda b: b.time_s)
+        self.record: list[dict] = []
+        self.broken_keys: list[tuple[int, str, str | None]] = []
+        slip_rows = self._slip_rows(slips)
+        self.shape = ProblemShape(
+            self.structure, field_.n_harmonics, tuple(s_.chain for s_ in slots) + tuple(c for c, _ in slip_rows)
+        )
+        self.problem = build_problem(self.shape)
+        self.events = np.tile(IDLE_EVENT, (len(slots) + len(slip_rows), 1))
+        for k, (_, row) in enumerate(slip_rows):
+            self.events[len(slots) + k] = row
+        self.x_ref = before.state
+        self.p = None  # the model parameters (set by the caller, from the reference equilibrium)
+        self.loop = None  # the run loop (set by the caller)
+        groups = group_index(config)
+        self.strengths = {(int(g["tower"][1]) - 1, g["kind"]): g["strength"] for g in groups if g["kind"] != "tiedown"}
+
+    def _slip_rows(self, slips) -> list[tuple[int, list[float]]]:
+        """(chain, event row) of each slip: the first cable of its tower and kind that breaks would take (as-built:
+        side b first) and that has not slipped yet (each slip is its own cable)."""
+        chains = derive(self.config).chains
+        rows, slipped = [], []
+        for sl in slips:
+            k_slip = next(
+                k for k, s_ in enumerate(self.slots) if s_.tower == sl.tower and s_.kind == sl.kind and k not in slipped
+            )
+            slipped.append(k_slip)
+            s_ = self.slots[k_slip]
+            l_u = chains[s_.chain].unstretched_length_m
+            rows.append((s_.chain, [sl.time_s, sl.duration_s, 0.0, 0.0, s_.area_fraction * sl.amount_m / l_u]))
+        return rows
+
+    def parameters(self, t0: float) -> np.ndarray:
+        """P of the graph with the events as they stand, from ``t0``."""
+        return self.problem.parameters(self.x_ref, t0, self.field.parameters(), self.p, self.events)
+
+    def advance(self, z, t0, dt, n):
+        return self.loop.advance(z, t0, dt, n, P=self.parameters(t0))
+
+    def break_slots(self, tower, kind, count, t, cause, utilisation=None, slot=None, side=None) -> list[int]:
+        """Break up to ``count`` intact cables of ``tower`` and ``kind`` at ``t`` (one ``slot``, or one ``side``);
+        record what broke, and what was already broken. Returns the slots broken."""
+        taken = []
+        for k, s_ in enumerate(self.slots):
+            if len(taken) == count:
+                break
+            if side is not None and s_.side != side:
+                continue
+            if self.intact[k] and s_.tower == tower and s_.kind == kind and slot in (None, k):
+                self.intact[k] = False
+                self.events[k] = [t, self.rupture_s, s_.area_fraction, s_.drag_fraction, 0.0]
+                taken.append(k)
+        if taken:
+            named = side if side is not None else self.slots[taken[0]].side if slot is not None else None
+            self.record.append(
+                {
+                    "time_s": t,
+                    "cable": f"T{tower + 1}:{kind}:{named or len(taken)}",
+                    "cause": cause,
+                    "utilisation": utilisation,
+                }
+            )
+        if len(taken) < count:
+            # a scheduled break of cables the cascade already broke: nothing more breaks
+            self.record.append(
+                {
+                    "time_s": t,
+                    "cable": f"T{tower + 1}:{kind}:{count - len(taken)}",
+                    "cause": f"{cause}, already broken by the cascade",
+                    "utilisation": None,
+                }
+            )
+        # the removal counts what did break, once (a scheduled and a threshold break at one step are one cable)
+        self.broken_keys.extend((self.slots[k].tower, self.slots[k].kind, self.slots[k].side) for k in taken)
+        return taken
+
+    def utilisation_now(self, z_cols, times) -> np.ndarray:
+        """(per slot utilisation, shape (slots, n)) of the intact cables at the given states."""
+        x = z_cols + self.x_ref[:, None]
+        n_chains = len(self.structure.chain_towers)
+        scales = np.array([chain_scales(t, self.events.ravel(), self.shape.event_chains, n_chains)[0] for t in times]).T
+        pm = _parameter_columns(self.problem, self.p, self.events, times, self.shape)
+        w = np.tile(self.field.mean.vector(), (x.shape[1], 1)).T
+        top = np.asarray(mapped_outputs(self.structure, x.shape[1])(x=x, w=w, p=pm)["tower_top_force"])
+        top = top.reshape(-1, x.shape[1])
+        u = np.zeros((len(self.slots), x.shape[1]))
+        for k, s_ in enumerate(self.slots):
+            if self.intact[k]:
+                area_one = s_.area_fraction  # of the chain's original area
+                u[k] = top[s_.chain] * area_one / scales[s_.chain] / self.strengths[s_.tower, s_.kind]
+        return u
+
+    def started_slips(self, t):
+        return [sl for sl in self.slips if sl.time_s <= t + 1e-12]
+
+    def integrate(self, n_out, h, cascade, thresholds, collapse_drop_m) -> tuple[str, str]:
+        """Run to ``n_out`` output steps of ``h`` (or a collapse): (status, message); the history in
+        ``times``/``cols``."""
+        from arecibo_casadi.equilibrium import solve_equilibrium
+
+        self.times, self.cols = [0.0], [np.zeros(self.problem.nx)]
+        z = np.zeros(self.problem.nx)
+        k_out = 0  # output index of the current time
+        cm_z = self.structure.state_layout.cm.start + 2
+        start_z = self.before.cm_position_m[2]
+        rupture_pending = False
+        while k_out < n_out:
+            t = round(k_out * h, 12)
+            for b in [b for b in self.pending if abs(b.time_s - t) <= 1e-9 * max(1.0, t)]:
+                self.pending.remove(b)
+                if self.break_slots(b.tower, b.kind, b.count, t, "scheduled", side=b.side):
+                    rupture_pending = True
+            if rupture_pending:
+                rupture_pending = False
+                # the static network after the break: does it still hold the platform?
+                try:
+                    self.after = solve_equilibrium(
+                        _removal_config(self.config, self.broken_keys, self.started_slips(t)),
+                        self.field.mean,
+                        reference=self.reference,
+                    )
+                except ConvergenceError:
+                    self.after = None
+                    if cascade:
+                        last = self.record[-1]
+                        why = f" (utilisation {last['utilisation']:.3f})" if last["utilisation"] is not None else ""
+                        return "collapse", (
+                            f"collapse at t = {t:.3f} s after {last['cable']} broke{why}: "
+                            "no static equilibrium for the remaining network"
+                        )
+                # the rupture, and the rest of the output step, each integrated on its own (no step straddles a kink)
+                z = self.advance(z, t, self.rupture_s, 1)[:, -1]
+                if h - self.rupture_s > 1e-12 * h:
+                    z = self.advance(z, t + self.rupture_s, h - self.rupture_s, 1)[:, -1]
+                k_out += 1
+                self.times.append(round(k_out * h, 12))
+                self.cols.append(z)
+                continue
+            edges = [int(round(b.time_s / h)) for b in self.pending]
+            edges += [int(round(e / h)) for sl in self.slips for e in (sl.time_s, sl.time_s + sl.duration_s)]
+            next_break = min((e for e in edges if e > k_out), default=n_out)
+            n = max(1, min(CHUNK_OUTPUTS, next_break - k_out, n_out - k_out))
+            Z = self.advance(z, t, h, n)
+            ts = np.round(h * np.arange(k_out + 1, k_out + n + 1), 12)
+            keep, stop = n, None
+            drop = start_z - (Z[cm_z] + self.x_ref[cm_z])
+            if np.any(drop > collapse_drop_m):
+                i = int(np.argmax(drop > collapse_drop_m))
+                keep = i + 1
+                stop = ("collapse", f"collapse at t = {ts[i]:.3f} s: the platform fell more than {collapse_drop_m:g} m")
+            if cascade:
+                u = self.utilisation_now(Z[:, :keep], ts[:keep])
+                over = np.zeros(u.shape, dtype=bool)
+                for k, s_ in enumerate(self.slots):
+                    if self.intact[k]:
+                        over[k] = u[k] >= thresholds[s_.tower, s_.kind]
+                hit = np.any(over, axis=0)
+                if np.any(hit):
+                    i = int(np.argmax(hit))
+                    keep, stop = i + 1, None
+                    # the most utilised cable goes first; the others are checked again after its rupture
+                    k_first = max((k for k in range(len(self.slots)) if over[k, i]), key=lambda k: u[k, i])
+                    s_ = self.slots[k_first]
+                    self.break_slots(
+                        s_.tower, s_.kind, 1, float(ts[i]), "threshold", float(u[k_first, i]), slot=k_first
+                    )
+                    rupture_pending = True
+            self.times += list(ts[:keep])
+            self.cols += list(Z[:, :keep].T)
+            z = Z[:, keep - 1]
+            k_out += keep
+            if stop is not None:
+                return stop
+        return "survived", f"survived {n_out * h:g} s"
+
+    def results(self, status: str):
+        """(time-series frame, the statics after every break and slip, the cable-group table) of the run; sets
+        ``times_s``, ``states`` and the sorted ``record``."""
+        from arecibo_casadi.equilibrium import solve_equilibrium
+
+        structure = self.structure
+        self.times_s = np.array(self.times)
+        self.states = np.column_stack(self.cols) + self.x_ref[:, None]
+        pm = _parameter_columns(self.problem, self.p, self.events, self.times_s, self.shape)
+        scales = np.array(
+            [
+                chain_scales(t, self.events.ravel(), self.shape.event_chains, len(structure.chain_towers))[0]
+                for t in self.times_s
+            ]
+        ).T
+        velocity = self.field.velocity(self.times_s)
+        frame = time_series(structure, self.times_s, self.states, velocity, pm, self.reference, area_scale=scales)
+        after = self.after
+        if self.slips and status != "collapse":
+            # the statics after every break and every slip
+            try:
+                after = solve_equilibrium(
+                    _removal_config(self.config, self.broken_keys, self.slips),
+                    self.field.mean,
+                    reference=self.reference,
+                )
+            except ConvergenceError:
+                after = None
+        for sl in self.slips:
+            self.record.append({"time_s": sl.time_s, "cable": sl.label, "cause": "socket slip", "utilisation": None})
+        self.record.sort(key=lambda e: e["time_s"])
+        t_first = min((e["time_s"] for e in self.record), default=None)
+        group_table = _group_table(self.config, frame, self.slots, self.intact, self.before, after, t_first)
+        return frame, after, group_table
 
 
 def _parameter_columns(problem, p, events, times, shape) -> np.ndarray:

@@ -36,6 +36,7 @@ import abc
 import functools
 import json
 import math
+import sys
 import time
 from dataclasses import dataclass, field
 from typing import ClassVar, NamedTuple
@@ -59,14 +60,16 @@ class SolverOptions:
     ``rtol``/``atol`` (on the displacement from the start state, m, rad, m/s,
     rad/s) are for adaptive integrators; ``step_s`` for fixed-step ones.
     ``max_order`` caps the order of CVODES/IDAS. ``jit`` compiles the RK4
-    step or the Radau stage function to C (a one-off cost of seconds).
+    step, the Radau stage function or the adaptive Radau loop to C (a one-off cost of seconds, kept in the cache).
     """
 
     rtol: float | None = None
     atol: float | None = None
     step_s: float | None = None
     max_order: int | None = None
-    jit: bool = False
+    #: True: compile (refused where there is no compiler); False: never; None: the integrator's default (the
+    #: radau5-adaptive loop compiles where a C compiler exists, with one line on stderr where none does)
+    jit: bool | None = None
     max_steps: int = 50_000_000
 
     def __post_init__(self):
@@ -138,6 +141,8 @@ class Runner(abc.ABC):
 
     #: the fixed step h (s) that divides the output step; None for adaptive integrators
     step_s: float | None = None
+    #: whether this runner runs compiled code of ours (``jit``)
+    compiled: bool = False
 
     def __init__(
         self, problem: Problem, dt_out: float, n: int, options: SolverOptions, backend: Backend, P=None
@@ -178,6 +183,8 @@ class Backend:
     jit: bool = False
     #: the highest order ``max_order`` may ask for (None: the integrator has no such option)
     max_order: int | None = None
+    #: whether ``jit=None`` (the default) compiles: where it pays at once (the whole adaptive loop in C)
+    compiles_by_default: bool = False
 
     def check_options(self, options: SolverOptions, output_step_s: float) -> None:
         """Refuse the options this integrator does not use (ConfigError naming the field)."""
@@ -202,6 +209,30 @@ class Backend:
         if options.jit and not self.jit:
             with_jit = ", ".join(b.name for b in INTEGRATORS.values() if b.jit)
             raise ConfigError("jit", True, f"only for {with_jit} (casadi-notes: no gain inside CVODES)")
+
+
+_warned_no_compiler = False
+
+
+def wants_compiled(options: SolverOptions, backend: Backend) -> bool:
+    """Whether a runner compiles: ``jit=True`` always (a missing compiler is then an error), ``jit=None`` where the
+    integrator compiles by default and a C compiler exists (else one line on stderr, once, and the Python loop)."""
+    global _warned_no_compiler
+    if options.jit is not None:
+        return bool(options.jit)
+    if not backend.compiles_by_default:
+        return False
+    from arecibo_casadi.infra.jit import compiler
+
+    if compiler() is None:
+        if not _warned_no_compiler:
+            print(
+                f"arecibo: no C compiler (gcc or $CC): {backend.name} runs its Python loop (10-30x slower)",
+                file=sys.stderr,
+            )
+            _warned_no_compiler = True
+        return False
+    return True
 
 
 # --------------------------------------------------------------------------- CasADi plugins
@@ -367,7 +398,8 @@ class Rk4Runner(Runner):
         super().__init__(problem, dt_out, n, options, backend, P)
         self.step_s = _fixed_step(problem, dt_out, options, safety=0.9, default=dt_out, P=P)
         self.k = int(round(dt_out / self.step_s))
-        self._chunk = _rk4_chunk(problem.shape, self.step_s, self.k, n, options.jit)
+        self.compiled = wants_compiled(options, backend)
+        self._chunk = _rk4_chunk(problem.shape, self.step_s, self.k, n, self.compiled)
 
     def _integrate(self, z0, P):
         out = np.asarray(self._chunk(np.append(z0, 0.0), P))
@@ -399,7 +431,8 @@ class FixedRadauRunner(Runner):
         h, k, n, problem = self.step_s, self.k, self.n, self.problem
         before = (0, 0, 0, 0, 0)
         if self._solver is None:
-            self._solver = FrozenRadau(problem, P, h, jit=self.options.jit)
+            self.compiled = wants_compiled(self.options, self.backend)
+            self._solver = FrozenRadau(problem, P, h, jit=self.compiled)
             self._solver.factorise(z0, 0.0)
         else:
             before = self._solver.counters()
@@ -448,13 +481,14 @@ class AdaptiveRadauRunner(Runner):
         from arecibo_casadi.simulate.radau import AdaptiveRadau
 
         self._solver_class = AdaptiveRadau
-        if options.jit:
+        if wants_compiled(options, backend):
             # the same solver with its loop in C (radau_compiled): compiled (or loaded from the cache) now, so the
             # compilation is build time, not run time
             from arecibo_casadi.simulate.radau_compiled import CompiledRadau, kernel_for
 
             kernel_for(problem.ode)
             self._solver_class = CompiledRadau
+            self.compiled = True
         self._solver = None
 
     def _integrate(self, z0, P):
@@ -649,6 +683,12 @@ class AssimuloRadau5Runner(Runner):
 
 # --------------------------------------------------------------------------- registry
 
+#: the integrator of a plain run when none is named: the fastest validated one (docs/results/integrators.md:
+#: the compiled adaptive Radau IIA, 10-30x faster than CVODES BDF on the base case at the same error)
+DEFAULT_INTEGRATOR = "radau5-adaptive"
+#: the integrator of a failure run when none is named: its many short runs between events favour CVODES BDF
+FAILURE_INTEGRATOR = "cvodes-bdf"
+
 #: the registry: public name -> Backend (the CLI's --integrator choices, the sweep's integrator column)
 INTEGRATORS: dict[str, Backend] = {}
 
@@ -702,6 +742,7 @@ for _b in (
         1e-6,
         1e-8,
         jit=True,
+        compiles_by_default=True,
     ),
     Backend(
         "assimulo-radau5",

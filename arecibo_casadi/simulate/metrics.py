@@ -67,10 +67,11 @@ def mapped_outputs(structure: Structure, n: int) -> ca.Function:
     return build_system(structure).outputs.map(n)
 
 
-def time_series(
+def time_series_columns(
     structure: Structure, times, states, wind_velocity, p, reference, area_scale=None, config=None
-) -> pd.DataFrame:
-    """Metrics at every time (rows) from absolute states (nx, n) and the air velocity (n, 3).
+) -> dict[str, np.ndarray]:
+    """Metrics at every time (name -> array over the times) from absolute states (nx, n) and the air velocity
+    (n, 3). Plain arrays: pandas (0.5 s to import) is needed only where a DataFrame is asked for.
 
     ``reference`` is the zero-wind :class:`~arecibo_casadi.equilibrium.Equilibrium` that
     defines the focal plane and the tower-top rest positions. ``p`` is the parameter vector, or one column per
@@ -132,9 +133,14 @@ def time_series(
     wind = np.asarray(wind_velocity)
     for i, axis in enumerate("xyz"):
         data[f"wind_{axis}_m_s"] = wind[:, i]
+    return data
+
+
+def time_series(*args, **kwargs) -> pd.DataFrame:
+    """:func:`time_series_columns` as a DataFrame (one row per time)."""
     import pandas as pd
 
-    return pd.DataFrame(data)
+    return pd.DataFrame(time_series_columns(*args, **kwargs))
 
 
 def chain_label(name: str) -> str:
@@ -152,11 +158,13 @@ _PER_CABLE_PREFIXES = (
 )
 
 
-def indicator_metrics(frame: pd.DataFrame) -> tuple[str, ...]:
-    """The metrics of ``frame`` that get indicators: the fixed ones, then every per-chain and per-cable column."""
-    fixed = [m for m in INDICATOR_METRICS if m in frame.columns]
-    extra = [c for c in frame.columns if c.startswith(_PER_CABLE_PREFIXES) and c not in fixed]
-    return tuple(fixed + extra + (["max_utilisation"] if "max_utilisation" in frame.columns else []))
+def indicator_metrics(frame) -> tuple[str, ...]:
+    """The metrics of ``frame`` (a DataFrame, or columns by name) that get indicators: the fixed ones, then every
+    per-chain and per-cable column."""
+    columns = list(frame.keys())
+    fixed = [m for m in INDICATOR_METRICS if m in columns]
+    extra = [c for c in columns if c.startswith(_PER_CABLE_PREFIXES) and c not in fixed]
+    return tuple(fixed + extra + (["max_utilisation"] if "max_utilisation" in columns else []))
 
 
 def peak(values: np.ndarray) -> float:
@@ -171,13 +179,19 @@ def indicators(frame: pd.DataFrame, metrics=None) -> pd.DataFrame:
     Uses the samples after t = 0 (the thesis's n: a 10 s run stored every 0.1 s has n = 100).
     ``metrics`` defaults to :func:`indicator_metrics` of the frame.
     """
-    metrics = indicator_metrics(frame) if metrics is None else metrics
-    samples = frame[frame.time_s > 0.0]
-    rows = {}
-    for m in metrics:
-        x = samples[m].to_numpy()
-        avg = float(np.mean(x))
-        rows[m] = {"avg": avg, "rms": float(np.sqrt(np.mean((x - avg) ** 2))), "peak": peak(x)}
     import pandas as pd
 
-    return pd.DataFrame.from_dict(rows, orient="index")
+    return pd.DataFrame.from_dict(indicator_values(frame, metrics), orient="index")
+
+
+def indicator_values(frame, metrics=None) -> dict[str, dict[str, float]]:
+    """:func:`indicators` as plain numbers: metric -> {"avg", "rms", "peak"} (``frame``: a DataFrame, or columns by
+    name)."""
+    metrics = indicator_metrics(frame) if metrics is None else metrics
+    later = np.asarray(frame["time_s"]) > 0.0
+    rows = {}
+    for m in metrics:
+        x = np.asarray(frame[m], dtype=float)[later]
+        avg = float(np.mean(x))
+        rows[m] = {"avg": avg, "rms": float(np.sqrt(np.mean((x - avg) ** 2))), "peak": peak(x)}
+    return rows

@@ -9,7 +9,7 @@ With ``z`` the tolerances act on the motion itself.
 The right-hand side takes one parameter vector
 
     P = [x_ref (nx); t_offset (1); wind parameters (5 + 7 n_harmonics); model parameters;
-         cable events (4 per slot)]
+         cable events (5 per slot, EVENT_FIELDS)]
 
 so that runs in chunks (progress reports) reuse one integrator: chunk k runs
 in local time from 0 and sees the wind at ``t_offset + t``. The shape of the
@@ -79,15 +79,6 @@ class Problem:
             events = np.tile(IDLE_EVENT, (n_slots, 1))
         events = np.asarray(events, dtype=float).reshape(n_slots, len(EVENT_FIELDS))
         return np.concatenate([x_ref, [t_offset], wind_params, p, events.ravel()])
-
-    @property
-    def n_model_parameters(self) -> int:
-        return self.shape.structure.parameter_layout.size
-
-    def model_parameters(self, P: np.ndarray) -> np.ndarray:
-        """The model parameter vector inside P (before any event scaling)."""
-        start = self.nx + 1 + self.n_wind
-        return np.asarray(P)[start : start + self.n_model_parameters]
 
     def with_offset(self, P: np.ndarray, t_offset: float) -> np.ndarray:
         """A copy of P with another chunk start time."""

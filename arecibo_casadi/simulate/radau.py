@@ -1,4 +1,6 @@
-"""Radau IIA (order 5, L-stable) with fixed steps and a frozen Jacobian: the implicit method this system wants.
+"""Radau IIA (order 5, L-stable), the implicit method this system wants: with fixed steps and a frozen Jacobian
+(:class:`FrozenRadau`, integrator ``radau5``), and with error control, the RADAU5 scheme (:class:`AdaptiveRadau`,
+``radau5-adaptive``; its loop in C in :mod:`.radau_compiled`).
 
 Why: the cable chains add axial modes up to 2 c / l_e (30 Hz at 5 elements, 260
 Hz at 40) that barely move the platform. Explicit methods must resolve them for
@@ -29,8 +31,6 @@ import math
 
 import casadi as ca
 import numpy as np
-import scipy.sparse
-import scipy.sparse.linalg
 
 _S6 = math.sqrt(6.0)
 #: Butcher tableau of Radau IIA, 3 stages
@@ -126,6 +126,8 @@ class FrozenRadau:
     def factorise(self, z: np.ndarray, t: float) -> None:
         jac = self.problem.jac(z, t, self.P)
         self.n_jac += 1
+        import scipy.sparse.linalg  # here, not at the top: the compiled loop never needs scipy
+
         j = scipy.sparse.csc_matrix(jac.sparse())
         eye = scipy.sparse.identity(j.shape[0], format="csc")
         self.lu_real = scipy.sparse.linalg.splu((GAMMA / self.h) * eye - j)
@@ -285,11 +287,15 @@ class AdaptiveRadau:
     def _jacobian(self, x, t):
         self.stats["n_jac"] += 1
         j = self.jac(x, t, self.p)
+        import scipy.sparse.linalg  # here, not at the top: the compiled loop never needs scipy
+
         self._J = scipy.sparse.csc_matrix(j.sparse()) if isinstance(j, ca.DM) else scipy.sparse.csc_matrix(j)
         self._lu_h = None
         self._jac_fresh = True  # computed at the current state (no step accepted since)
 
     def _factorise(self, h):
+        import scipy.sparse.linalg
+
         eye = scipy.sparse.identity(self._J.shape[0], format="csc")
         self.lu_real = scipy.sparse.linalg.splu(((GAMMA / h) * eye - self._J).tocsc())
         self.lu_cplx = scipy.sparse.linalg.splu(((ALPHA_BETA / h) * eye - self._J).astype(complex).tocsc())

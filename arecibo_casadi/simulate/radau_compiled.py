@@ -26,12 +26,11 @@ import functools
 import hashlib
 import heapq
 import math
+import os
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
-import scipy.sparse
-import scipy.sparse.linalg
 
 from arecibo_casadi.infra.jit import compile_shared, compiled_root, compiler
 from arecibo_casadi.simulate import radau
@@ -67,7 +66,30 @@ _RUN_CODES = {
 
 @functools.lru_cache(maxsize=16)
 def _symbolic_cached(n: int, rows: tuple, cols: tuple) -> dict:
-    return symbolic_lu(n, np.array(rows, dtype=np.int64), np.array(cols, dtype=np.int64))
+    """:func:`symbolic_lu`, kept on disk beside the kernels: the ordering needs scipy's SuperLU, whose import
+    (0.4-0.6 s) would otherwise be most of a short run's start-up. Keyed by the pattern, this module's source and
+    scipy's version, so a stored ordering is never handed to other code."""
+    import scipy
+
+    key = hashlib.sha256(repr((n, rows, cols, scipy.__version__)).encode() + Path(__file__).read_bytes()).hexdigest()[
+        :24
+    ]
+    path = compiled_root() / f"lu-{key}.npz"
+    if path.is_file():
+        try:
+            with np.load(path) as stored:
+                return {name: stored[name] for name in stored.files}
+        except (OSError, ValueError, EOFError):
+            pass  # a damaged file: computed again and rewritten
+    out = symbolic_lu(n, np.array(rows, dtype=np.int64), np.array(cols, dtype=np.int64))
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f"{path.stem}-{os.getpid()}.tmp.npz")
+        np.savez(tmp, **out)
+        os.replace(tmp, path)  # atomic: a reader sees a whole file or none
+    except OSError:
+        pass  # a read-only cache: computed in every process
+    return out
 
 
 def symbolic_lu(n: int, rows: np.ndarray, cols: np.ndarray) -> dict:
@@ -79,6 +101,9 @@ def symbolic_lu(n: int, rows: np.ndarray, cols: np.ndarray) -> dict:
     eliminated (i, k), ``elim_ik``, ``elim_kk`` and the update
     pairs ``upd_dst[u] -= l * upd_src[u]`` for u in ``elim_start[e]:elim_start[e + 1]``.
     """
+    import scipy.sparse
+    import scipy.sparse.linalg
+
     pattern = scipy.sparse.coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n)).tocsc()
     pattern = pattern + scipy.sparse.identity(n, format="csc")
     # the order: SuperLU's minimum degree on J + J^T with diagonal pivots (the same row and column order)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -32,11 +33,25 @@ class Simulation:
     output_step_s: float
     times_s: np.ndarray  #: (n + 1,) from 0
     states: np.ndarray  #: (nx, n + 1) absolute states x = [q; v]
-    frame: pd.DataFrame  #: one row per output time
-    indicators: pd.DataFrame  #: index metric; columns avg, rms, peak
+    data: dict  #: metric name -> its values at the output times (the columns of :attr:`frame`)
+    indicator_values: dict  #: metric -> {"avg", "rms", "peak"} (the rows of :attr:`indicators`)
     stats: dict  #: solver counters, wall and build time
     reference: Equilibrium | None  #: the zero-wind equilibrium (None for a run restored by :meth:`load`)
     extras: dict = field(default_factory=dict)
+
+    @functools.cached_property
+    def frame(self) -> pd.DataFrame:
+        """The time series, one row per output time (built on first use: pandas costs 0.5 s of a start-up)."""
+        import pandas as pd
+
+        return pd.DataFrame(self.data)
+
+    @functools.cached_property
+    def indicators(self) -> pd.DataFrame:
+        """Index metric; columns avg, rms, peak (section 6.4)."""
+        import pandas as pd
+
+        return pd.DataFrame.from_dict(self.indicator_values, orient="index")
 
     @property
     def wall_time_s(self) -> float:
@@ -47,7 +62,7 @@ class Simulation:
         return self.states[:, -1]
 
     def indicator_dict(self) -> dict:
-        return {m: {k: float(v) for k, v in row.items()} for m, row in self.indicators.iterrows()}
+        return {m: dict(row) for m, row in self.indicator_values.items()}
 
     def summary(self) -> dict:
         """JSON-ready: configuration, wind, ``indicators`` keyed by metric, ``solver`` statistics."""
@@ -90,15 +105,15 @@ class Simulation:
         groups = cable_groups(self.config, np.zeros(len(d.chains)), np.zeros(len(d.tiedowns)))
         out = []
         for g in groups:
-            column = self.frame[f"tension_per_real_cable_{chain_label(g['cable'])}_n"]
-            i = int(column.to_numpy().argmax())
-            peak = float(column.iloc[i])
+            column = np.asarray(self.data[f"tension_per_real_cable_{chain_label(g['cable'])}_n"])
+            i = int(column.argmax())
+            peak = float(column[i])
             out.append(
                 {
                     **g,
                     "tension_per_real_cable_n": peak,
                     "utilisation": peak / g["breaking_strength_n"],
-                    "time_s": float(self.frame["time_s"].iloc[i]),
+                    "time_s": float(self.data["time_s"][i]),
                 }
             )
         return out
@@ -185,8 +200,8 @@ class Simulation:
             output_step_s=float(summary["output_step_s"]),
             times_s=arrays["times_s"],
             states=arrays["states"],
-            frame=frame,
-            indicators=indicators_,
+            data={name: frame[name].to_numpy() for name in frame.columns},
+            indicator_values={m: {k: float(v) for k, v in row.items()} for m, row in indicators_.iterrows()},
             stats=dict(summary["solver"]),
             reference=None,
             extras={"loaded_from": str(folder)},

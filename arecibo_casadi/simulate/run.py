@@ -195,6 +195,7 @@ class RunLoop:
             "n_nonlinear_failures": st.n_nonlinear_failures,
             "last_order": st.last_order,
             "n_chunks": self.n_chunks,
+            "compiled": any(r.compiled for r in self._runners.values()),
             **st.extra,
             "wall_time_s": wall_s,
             "build_time_s": self.build_time_s,

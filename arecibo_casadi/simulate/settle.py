@@ -110,8 +110,10 @@ class SettleResult:
         }
 
 
-#: the settle's integrator, and the BDF order it is held to (high orders are not A-stable, and the lightly damped
-#: cable modes sit near the imaginary axis)
+#: the settle's integrator, and the BDF order it is held to. BDF above order 2 is not A-stable: the settle's long
+#: release through metres of motion excites the lightly damped cable modes near the imaginary axis. (For the
+#: millimetre wind responses at tight tolerances the integrator study finds orders above 2 faster and still stable,
+#: docs/results/integrators.md: a different regime, not a contradiction.)
 SETTLE_INTEGRATOR = "cvodes-bdf"
 SETTLE_MAX_ORDER = 2
 #: the fewest output steps of a settle run (its last tenth must hold at least two samples)
@@ -181,7 +183,6 @@ def settle(
     x_start = unstretched_state(config)
     field_ = WindField(mean=wind, ramp=None)  # the wind acts from t = 0: settle has no ramp
     backend = get_backend(SETTLE_INTEGRATOR)
-    # high BDF orders are not A-stable: the lightly damped cable modes sit near the imaginary axis
     options = SolverOptions(rtol=rtol, atol=atol, max_order=SETTLE_MAX_ORDER)
     loop = RunLoop(problem, backend, options, problem.parameters(x_start, 0.0, field_.parameters(), p), "settle")
     chunk_outputs = max(1, int(round(chunk_s / output_step_s)))
