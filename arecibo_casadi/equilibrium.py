@@ -241,7 +241,7 @@ def _chord_solution(config: AreciboConfig, k_eff: float) -> tuple[float, float, 
     d = derive(config)
     area = sum(ch.area_m2 for ch in d.chains) / 3.0
     ea = area * config.cables.youngs_modulus_pa
-    thermal = 1.0 + config.network.thermal_expansion_per_k * config.network.temperature_change_k
+    thermal = d.thermal_factor
     l_u = d.unstretched_length_m * thermal
     span0 = config.tower_radius_m - config.platform.attach_radius_m
     g = config.gravity_m_s2

@@ -59,8 +59,7 @@ PLATFORM_DOFS = ("surge", "sway", "heave", "roll", "pitch", "yaw")
 
 def element_axial_stiffness(config: AreciboConfig) -> np.ndarray:
     """EA / l_e of one element of each chain, N/m (thermal strain included)."""
-    net = config.network
-    thermal = 1.0 + net.thermal_expansion_per_k * net.temperature_change_k
+    thermal = derive(config).thermal_factor
     return np.array(
         [
             ch.area_m2 * config.cables.youngs_modulus_pa * config.n_elements / (ch.unstretched_length_m * thermal)

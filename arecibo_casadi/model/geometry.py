@@ -324,6 +324,13 @@ class Derived:
     gregorian_area_m2: float
     chains: tuple[CableChain, ...] = ()
     tiedowns: tuple[Tiedown, ...] = ()
+    #: the cables' thermal strain alpha dT (the network's temperature change from the reference state)
+    thermal_strain: float = 0.0
+
+    @property
+    def thermal_factor(self) -> float:
+        """1 + alpha dT: the factor on every unstretched cable length (docs/model.md N27)."""
+        return 1.0 + self.thermal_strain
 
 
 @functools.lru_cache(maxsize=256)
@@ -356,6 +363,7 @@ def derive(config: AreciboConfig) -> Derived:
         gregorian_area_m2=math.pi * config.aero.gregorian_diameter_m**2 / 4.0,
         chains=cable_chains(config),
         tiedowns=tiedowns(config),
+        thermal_strain=config.network.thermal_expansion_per_k * config.network.temperature_change_k,
     )
 
 

@@ -137,7 +137,7 @@ def parameter_values(
         "gravity_m_s2": config.gravity_m_s2,
         "speed_eps_m_s": a.speed_regularisation_m_s,
         "extra_damping_per_s": extra_damping_per_s,
-        "thermal_strain": net.thermal_expansion_per_k * net.temperature_change_k,
+        "thermal_strain": d.thermal_strain,
         "jack_tension_n": net.tiedown_tension_n if jack_tension_n is None else jack_tension_n,
     }
     locked = ()

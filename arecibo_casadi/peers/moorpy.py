@@ -47,8 +47,7 @@ def check_expressible(config: AreciboConfig) -> None:
 
 def line_numbers(config: AreciboConfig) -> list[dict]:
     """Per chain: the tower top, the attachment in the body frame, unstretched length, EA and mass per length."""
-    net = config.network
-    thermal = 1.0 + net.thermal_expansion_per_k * net.temperature_change_k
+    thermal = derive(config).thermal_factor
     out = []
     for ch in derive(config).chains:
         a = TOWER_ANGLES_RAD[ch.tower]
@@ -157,8 +156,7 @@ def our_end_tensions(eq) -> tuple[np.ndarray, np.ndarray]:
     n = cfg.n_elements
     d = derive(cfg)
     g = np.array([0.0, 0.0, -cfg.gravity_m_s2])
-    net = cfg.network
-    thermal = 1.0 + net.thermal_expansion_per_k * net.temperature_change_k
+    thermal = d.thermal_factor
     ends = []
     for j, ch in enumerate(d.chains):
         m_e = cfg.cables.density_kg_m3 * ch.area_m2 * ch.unstretched_length_m * thermal / n

@@ -46,7 +46,6 @@ import numpy as np
 
 from arecibo_casadi.errors import ConfigError, IntegrationError
 from arecibo_casadi.infra.jit import compiled_function
-from arecibo_casadi.model.geometry import TOWER_ANGLES_RAD
 from arecibo_casadi.simulate.problem import Problem, ProblemShape, build_problem
 
 #: RK4's stability boundary on the imaginary axis, |h lambda| <= 2 sqrt(2)
@@ -335,34 +334,12 @@ class CollocationRunner(Runner):
 # --------------------------------------------------------------------------- fixed-step RK4
 
 
-def max_eigenvalue_estimate(problem: Problem, P: np.ndarray) -> float:
-    """|lambda|max of the cable chains, max over chains of 2 sqrt(EA / (l_e m_e)) = (2 / l_e) sqrt(E / rho), 1/s.
-
-    The top mode of a chain of equal masses and springs; within 6 % (above) of
-    the Jacobian's largest eigenvalue at 5 to 40 elements (docs/results/modal.md).
-    The shortest chain's element sets it (l_e is its plan distance times its length factor over N).
-    """
-    structure = problem.shape.structure
-    index = structure.parameter_layout.index
-    p = P[problem.nx + 1 + problem.n_wind :]
-    n = structure.n_elements
-    radius, tower_radius = p[index["attach_radius_m"]], p[index["tower_radius_m"]]
-    rates = []
-    for j, t in enumerate(structure.chain_towers):
-        angle = TOWER_ANGLES_RAD[t]
-        bx, by = radius * p[index[f"chain{j}_attach_x"]], radius * p[index[f"chain{j}_attach_y"]]
-        plan = math.hypot(tower_radius * math.cos(angle) - bx, tower_radius * math.sin(angle) - by)
-        l_e = p[index[f"chain{j}_length_factor"]] * plan * (1.0 + p[index["thermal_strain"]]) / n
-        rates.append(2.0 / l_e * math.sqrt(p[index[f"chain{j}_modulus_pa"]] / p[index[f"chain{j}_density_kg_m3"]]))
-    return max(rates)
-
-
 def _fixed_step(problem, dt_out, options: SolverOptions, *, safety: float | None, default: float, P=None) -> float:
     """The step: the requested one, else ``default`` (and within ``safety`` of RK4's limit), dividing dt_out."""
     if options.step_s is not None:
         h = options.step_s
     elif safety is not None and P is not None:
-        h = min(default, safety * RK4_IMAG_LIMIT / max_eigenvalue_estimate(problem, P))
+        h = min(default, safety * RK4_IMAG_LIMIT / problem.max_eigenvalue(P))
     else:
         h = default
     k = max(1, int(math.ceil(dt_out / h - 1e-9)))

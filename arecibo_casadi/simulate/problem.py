@@ -28,12 +28,14 @@ its size) while its force on the tower top and the platform vanishes. A slot wit
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
 from arecibo_casadi.model.assemble import Structure, build_system
+from arecibo_casadi.model.geometry import TOWER_ANGLES_RAD
 from arecibo_casadi.model.wind import n_wind_parameters, wind_expression
 
 #: a break time that never comes, s
@@ -79,6 +81,33 @@ class Problem:
             events = np.tile(IDLE_EVENT, (n_slots, 1))
         events = np.asarray(events, dtype=float).reshape(n_slots, len(EVENT_FIELDS))
         return np.concatenate([x_ref, [t_offset], wind_params, p, events.ravel()])
+
+    def model_parameters(self, P: np.ndarray) -> np.ndarray:
+        """The model parameter vector inside P (before any event scaling)."""
+        start = self.nx + 1 + self.n_wind
+        return np.asarray(P)[start : start + self.shape.structure.parameter_layout.size]
+
+    def max_eigenvalue(self, P: np.ndarray) -> float:
+        """|lambda|max of the cable chains, max over chains of 2 sqrt(EA / (l_e m_e)) = (2 / l_e) sqrt(E / rho), 1/s:
+        the bound of an explicit integrator's step (RK4: h |lambda| <= 2.83).
+
+        The top mode of a chain of equal masses and springs; within 6 % (above) of
+        the Jacobian's largest eigenvalue at 5 to 40 elements (docs/results/modal.md).
+        The shortest chain's element sets it (l_e is its plan distance times its length factor over N).
+        """
+        structure = self.shape.structure
+        index = structure.parameter_layout.index
+        p = self.model_parameters(P)
+        n = structure.n_elements
+        radius, tower_radius = p[index["attach_radius_m"]], p[index["tower_radius_m"]]
+        rates = []
+        for j, t in enumerate(structure.chain_towers):
+            angle = TOWER_ANGLES_RAD[t]
+            bx, by = radius * p[index[f"chain{j}_attach_x"]], radius * p[index[f"chain{j}_attach_y"]]
+            plan = math.hypot(tower_radius * math.cos(angle) - bx, tower_radius * math.sin(angle) - by)
+            l_e = p[index[f"chain{j}_length_factor"]] * plan * (1.0 + p[index["thermal_strain"]]) / n
+            rates.append(2.0 / l_e * math.sqrt(p[index[f"chain{j}_modulus_pa"]] / p[index[f"chain{j}_density_kg_m3"]]))
+        return max(rates)
 
     def with_offset(self, P: np.ndarray, t_offset: float) -> np.ndarray:
         """A copy of P with another chunk start time."""
