@@ -26,13 +26,14 @@ from arecibo_casadi.config.fields import (
 from arecibo_casadi.config.presets import PRESETS, get_preset, original, plasma_rope, upgraded, upgraded_as_built
 from arecibo_casadi.equilibrium import Equilibrium, solve_equilibrium
 from arecibo_casadi.errors import AreciboError, ConfigError, ConvergenceError, IntegrationError
+from arecibo_casadi.infra.provenance import VERSION
 from arecibo_casadi.model.wind import CALM, Ramp, SteadyWind, Turbulence, WindField
 from arecibo_casadi.simulate import Simulation, load_simulation, simulate
 from arecibo_casadi.simulate.settle import (
     settle,  # the functions: they shadow their modules' names, which a lazy name cannot
 )
 
-__version__ = "0.1.0"
+__version__ = VERSION
 
 #: name -> (module, attribute) of the names imported on first use
 _LAZY = {

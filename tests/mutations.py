@@ -99,7 +99,7 @@ MUTATIONS = [
     ),
     (
         "backstay expansion: tower-top shift without the spring share",
-        "arecibo_casadi/geometry.py",
+        "arecibo_casadi/model/geometry.py",
         "shift = k_b / (k_t + k_b) * e",
         "shift = e",
     ),

@@ -20,6 +20,8 @@ import numpy as np
 from arecibo_casadi.config.fields import AreciboConfig, flatten
 
 PACKAGE_DIR = Path(__file__).resolve().parent.parent  # arecibo_casadi/, every subpackage included
+#: the package's version (``arecibo_casadi.__version__`` is this)
+VERSION = "0.1.0"
 
 
 @functools.lru_cache(maxsize=4)
@@ -51,10 +53,8 @@ def library_versions() -> dict:
 
     import casadi
 
-    from arecibo_casadi import __version__
-
     return {
-        "arecibo_casadi": __version__,
+        "arecibo_casadi": VERSION,
         "casadi": casadi.__version__,
         "numpy": np.__version__,
         "scipy": version("scipy"),
