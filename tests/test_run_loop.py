@@ -144,3 +144,78 @@ def test_the_cli_default_is_radau5_adaptive_and_cvodes_bdf_for_failure_runs(caps
     assert json.loads(capsys.readouterr().out)["integrator"] == "radau5-adaptive"
     assert cli.main(["simulate", "--duration", "2", "--break-cable", "T1:main:1@1", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["solver"]["integrator"] == "cvodes-bdf"
+
+
+def import_graph(package: Path = PACKAGE) -> dict[str, set[str]]:
+    """module -> the package's modules it imports (at the top or inside a function; relative imports resolved;
+    a module importing its own parent package is left out: that is the package's namespace, not a dependency)."""
+    mods = {}
+    for path in package.rglob("*.py"):
+        parts = ("arecibo_casadi",) + path.relative_to(package).with_suffix("").parts
+        is_pkg = parts[-1] == "__init__"
+        mods[".".join(parts[:-1] if is_pkg else parts)] = (path, is_pkg)
+    graph = {m: set() for m in mods}
+    for m, (path, is_pkg) in mods.items():
+        here = m.split(".") if is_pkg else m.split(".")[:-1]
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level:
+                    up = here[: len(here) - node.level + 1]
+                    base = ".".join(up + ([base] if base else []))
+                targets = [base] + [f"{base}.{a.name}" for a in node.names]
+            elif isinstance(node, ast.Import):
+                targets = [a.name for a in node.names]
+            else:
+                continue
+            graph[m].update(t for t in targets if t in mods and t != m and not m.startswith(t + "."))
+    return graph
+
+
+def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan)."""
+    index, low, on, stack, out, counter = {}, {}, set(), [], [], [0]
+
+    def visit(v):
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on.add(v)
+        for w in graph[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in graph:
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_the_package_has_no_import_cycle():
+    """Before issue 24 building a parameter vector ran a static solve (model/parameters -> equilibrium -> model):
+    the one cycle. Lazy imports inside functions count: they are dependencies too."""
+    assert cycles(import_graph()) == []
+
+
+def test_the_cycle_finder_finds_a_cycle(tmp_path):
+    """The test above can fail: a package whose two modules import each other (one lazily, relative) is found."""
+    pkg = tmp_path / "arecibo_casadi"
+    (pkg / "model").mkdir(parents=True)
+    (pkg / "__init__.py").write_text("")
+    (pkg / "model" / "__init__.py").write_text("")
+    (pkg / "model" / "parameters.py").write_text("def f():\n    from ..equilibrium import g\n")
+    (pkg / "equilibrium.py").write_text("from arecibo_casadi.model.parameters import f\n")
+    assert cycles(import_graph(pkg)) == [["arecibo_casadi.equilibrium", "arecibo_casadi.model.parameters"]]
