@@ -276,7 +276,11 @@ def test_exit_130_ctrl_c_during_a_run(argv):
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=30)
     assert proc.returncode == 130, err
-    assert "interrupted at t = " in err and "Traceback" not in err and "SystemError" not in err
+    assert "Traceback" not in err and "SystemError" not in err
+    # on a machine whose cache has no compiled loop for this shape yet, the Ctrl-C comes while it is compiled: the
+    # line then names that phase (the same clean exit); otherwise it names the time the run reached
+    compiling = "--integrator" not in argv and argv[0] == "simulate" and "interrupted during building the graph" in err
+    assert "interrupted at t = " in err or compiling, err
 
 
 def test_exit_141_closed_pipe_is_quiet():

@@ -11,6 +11,8 @@ Every textbook test runs both implementations: the Python reference and :class:`
 
 from __future__ import annotations
 
+import functools
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -43,20 +45,31 @@ def _vdp():
     return _functions(ca.vertcat(x[1], ((1 - x[0] ** 2) * x[1] - x[0]) / p), x, t, p)
 
 
-@pytest.mark.parametrize("solver_class", SOLVERS)
-def test_van_der_pol_error_is_proportional_to_the_tolerance(solver_class):
+@functools.lru_cache(maxsize=1)
+def _vdp_reference_cached(times: tuple) -> np.ndarray:
     ode, jac = _vdp()
-    times = np.linspace(0.2, 2.0, 10)
-    ref = solve_ivp(
+    return solve_ivp(
         lambda tt, y: np.asarray(ode(y, tt, 1e-3)).ravel(),
         (0, 2),
         [2.0, 0.0],
         method="Radau",
         rtol=1e-12,
         atol=1e-12,
-        t_eval=times,
+        t_eval=np.array(times),
         jac=lambda tt, y: np.asarray(jac(y, tt, 1e-3)),
     ).y
+
+
+def _vdp_reference(times) -> np.ndarray:
+    """scipy's Radau at 1e-12 (computed once per process: it is the slowest part of the tests below)."""
+    return _vdp_reference_cached(tuple(float(t) for t in times))
+
+
+@pytest.mark.parametrize("solver_class", SOLVERS)
+def test_van_der_pol_error_is_proportional_to_the_tolerance(solver_class):
+    ode, jac = _vdp()
+    times = np.linspace(0.2, 2.0, 10)
+    ref = _vdp_reference(times)
     errors, stats = [], []
     for tol in (1e-4, 1e-6, 1e-8):
         solver = solver_class(ode, jac, 1e-3, rtol=tol, atol=tol)
