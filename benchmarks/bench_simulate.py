@@ -54,7 +54,7 @@ CANDIDATES = [
     ("rk4", {}, "fixed"),
     ("radau5", {}, "fixed"),
     ("radau5", {"jit": True}, "fixed"),
-    ("radau5-adaptive", {}, "adaptive"),
+    ("radau5-adaptive", {"jit": False}, "adaptive"),  # the Python loop (the default compiles)
     ("cvodes-bdf", {}, "adaptive"),
     ("cvodes-bdf", {"max_order": 2}, "adaptive"),
     ("cvodes-adams", {}, "adaptive"),

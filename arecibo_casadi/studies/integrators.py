@@ -80,7 +80,8 @@ def ladders(n: int, quick: bool) -> list[tuple[str, dict, list[dict]]]:
         ("idas", {}, adaptive),
     ]
     if n <= 10:
-        out.append(("radau5-adaptive", {}, adaptive))  # the Python reference of the compiled loop: same steps
+        # the Python loop, the reference of the compiled one (the same steps): named, since the default compiles
+        out.append(("radau5-adaptive", {"jit": False}, adaptive))
     if importlib.util.find_spec("assimulo") is not None:
         # Hairer's RADAU5 itself (the assimulo extra): the reference implementation of the scheme; driven from
         # Python its rtol 1e-8 took 550 s on the 20-element release, so that rung runs at 5 elements only
@@ -521,7 +522,9 @@ def present(res: IntegratorResults, out, quick: bool) -> int:
         "loop into one call, radau5's stage function, and the whole loop of radau5-adaptive (stages, solves, error "
         "estimate, controller, dense output; radau_compiled.py), with the Jacobian left to CasADi's virtual machine "
         "(docs/results/benchmark_simulate.md measures them with their compile times); it costs seconds of "
-        "compilation per structure, kept in an on-disk cache, so it is an option (`--jit`), not a default.",
+        "compilation per structure, kept in an on-disk cache; for radau5-adaptive, whose whole loop it compiles, it "
+        "is the default of a plain run (compiled on first use where a C compiler exists; `--no-jit` runs the Python "
+        "loop, the rows `radau5-adaptive jit=False`).",
         "",
         "## How many steps the adaptive Radau takes, and why",
         "",
