@@ -22,6 +22,7 @@ import threading
 from pathlib import Path
 
 from arecibo_casadi.config.fields import AreciboConfig
+from arecibo_casadi.config.files import from_dotted
 from arecibo_casadi.config.presets import PRESETS, get_preset
 from arecibo_casadi.errors import AreciboError, ConfigError, ConvergenceError, IntegrationError
 
@@ -181,8 +182,7 @@ def _base_config(args) -> AreciboConfig:
         if preset is not None:
             raise ConfigError("--preset", preset, f"left out: {path} holds a full configuration")
         return full
-    base = get_preset(preset or file_preset or "original")
-    return base.replace(**overrides) if overrides else base
+    return from_dotted(get_preset(preset or file_preset or "original"), overrides)
 
 
 def config_from_args(args: argparse.Namespace) -> AreciboConfig:
@@ -222,7 +222,7 @@ def config_from_args(args: argparse.Namespace) -> AreciboConfig:
     base = _base_config(args)
     if getattr(args, "remove_cables", None):
         changes["network.removed"] = base.network.removed + tuple(args.remove_cables)
-    return base.replace(**changes)
+    return from_dotted(base, changes)
 
 
 def _wind(args):

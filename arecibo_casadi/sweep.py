@@ -65,7 +65,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from arecibo_casadi.config.fields import TOP_LEVEL_CONFIG, config_columns
+from arecibo_casadi.config.fields import TOP_LEVEL_CONFIG, config_columns, integer_fields
 from arecibo_casadi.errors import ConfigError
 from arecibo_casadi.infra.interrupt import (
     SweepInterrupted,  # defined there, where the CLI catches it without importing pandas
@@ -103,16 +103,8 @@ OUTPUT_SETS = ("thesis", "all")
 EXCEEDANCE_METRICS = ("error_in_fp_m", "error_out_fp_m", "pointing_accuracy_m")
 #: labels carried through a sweep untouched (also any column starting with ``meta.``)
 META_COLUMNS = ("label", "test", "variable", "case", "group", "note")
-#: columns whose values must be whole numbers
-INTEGER_COLUMNS = {
-    "n_elements",
-    "cables.n_per_tower",
-    "cables.n_auxiliary",
-    "towers.n_backstay",
-    "towers.n_auxiliary_backstay",
-    "seed",
-    "n_harmonics",
-}
+#: columns whose values must be whole numbers: the configuration's integer fields and two run settings
+INTEGER_COLUMNS = integer_fields() | {"seed", "n_harmonics"}
 RESULT_METRICS = (
     "error_in_fp_m",
     "error_out_fp_m",
@@ -173,10 +165,6 @@ def _clean(value):
     return value
 
 
-#: configuration columns whose value is a tuple (written in a table cell as one string)
-TUPLE_COLUMNS = {"network.removed"}
-
-
 def case_spec(row: dict) -> dict:
     """The case's identity: run settings with defaults filled in, and the configuration overrides."""
     row = {k: _clean(v) for k, v in row.items()}
@@ -230,23 +218,12 @@ def case_key(spec: dict) -> str:
 
 
 def _config(spec: dict):
+    from arecibo_casadi.config.files import from_dotted
     from arecibo_casadi.config.presets import get_preset
 
-    cfg = get_preset(spec["preset"])
-    overrides = dict(spec["overrides"])
-    if overrides.get("towers.k_eff_n_per_m") is not None and overrides["towers.k_eff_n_per_m"] >= 1e19:
-        overrides["towers.k_eff_n_per_m"] = math.inf  # JSON has no infinity: 1e20 and above mean rigid
-    for key in INTEGER_COLUMNS & set(overrides):
-        overrides[key] = int(overrides[key])
-    for key in TUPLE_COLUMNS & set(overrides):
-        # a table cell lists removed cables separated by spaces or semicolons: "T3:aux:1; T3:main:1"
-        value = overrides[key]
-        if isinstance(value, str):
-            overrides[key] = tuple(part for part in value.replace(";", " ").split() if part)
-        elif isinstance(value, list):
-            overrides[key] = tuple(value)
+    overrides = spec["overrides"]
     try:
-        return cfg.replace(**overrides) if overrides else cfg
+        return from_dotted(get_preset(spec["preset"]), overrides)
     except ConfigError as exc:
         if exc.field == "remove-cables" and "network.removed" in overrides:
             raise ConfigError(

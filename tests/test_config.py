@@ -106,3 +106,70 @@ def test_to_dict_is_strict_json_and_reloads_exactly():
     assert json.loads(rigid.to_json())["towers"]["rigid"] is True
     with pytest.raises(ConfigError, match="platform.mas_kg"):
         AreciboConfig.from_dict({"platform": {"mas_kg": 1.0}})
+
+
+def test_one_front_door_gives_one_configuration_from_flags_files_tables_and_json(tmp_path):
+    """The same changes through a flag, a TOML file, a case table's cells and JSON make one configuration
+    (config.files.from_dotted behind all four)."""
+    import json
+
+    import pandas as pd
+
+    from arecibo_casadi.cli import build_parser, config_from_args
+    from arecibo_casadi.config.files import from_dotted
+    from arecibo_casadi.sweep import _config, case_spec
+
+    base = original()
+    want = base.replace(
+        **{"towers.k_eff_n_per_m": math.inf, "n_elements": 4, "network.removed": ("T3:main:1", "T2:main:1")}
+    )
+    # a flag
+    args = build_parser().parse_args(
+        [
+            "equilibrium",
+            "--keff",
+            "rigid",
+            "--elements",
+            "4",
+            "--remove-cables",
+            "T3:main:1",
+            "--remove-cables",
+            "T2:main:1",
+        ]
+    )
+    assert config_from_args(args) == want
+    # a file: a rigid tower and a list
+    path = tmp_path / "c.toml"
+    path.write_text(
+        'preset = "original"\nn_elements = 4\n[towers]\nrigid = true\n[network]\nremoved = ["T3:main:1", "T2:main:1"]\n'
+    )
+    args = build_parser().parse_args(["equilibrium", "--config", str(path)])
+    assert config_from_args(args) == want
+    # a case table: a float count, a stiffness of 1e20 (rigid) and removals in one cell
+    row = pd.DataFrame(
+        [
+            {
+                "preset": "original",
+                "n_elements": 4.0,
+                "towers.k_eff_n_per_m": 1e20,
+                "network.removed": "T3:main:1; T2:main:1",
+            }
+        ]
+    ).to_dict(orient="records")[0]
+    assert _config(case_spec(row)) == want
+    # JSON
+    text = json.dumps({"n_elements": 4, "towers.rigid": True, "network.removed": ["T3:main:1", "T2:main:1"]})
+    assert from_dotted(base, json.loads(text)) == want
+
+
+def test_every_integer_field_takes_a_whole_float_from_a_table():
+    """A case table's numbers are floats: every field annotated int takes 3.0 as 3 (network.tiedowns_per_corner
+    was missing from the sweep's hand-written list)."""
+    from arecibo_casadi.config.fields import integer_fields
+    from arecibo_casadi.config.files import from_dotted
+
+    assert "network.tiedowns_per_corner" in integer_fields()
+    cfg = from_dotted(get_preset("upgraded"), {"network.tiedowns_per_corner": 2.0})
+    assert cfg.network.tiedowns_per_corner == 2 and isinstance(cfg.network.tiedowns_per_corner, int)
+    with pytest.raises(ConfigError, match="platform.mas_kg"):
+        from_dotted(original(), {"platform.mas_kg": 1.0})

@@ -719,10 +719,21 @@ def flatten(d: dict, prefix: str = "") -> dict:
 TOP_LEVEL_CONFIG = {"n_elements", "tower_radius_m", "tower_top_z_m", "tower_top_model", "gravity_m_s2"}
 
 
+def integer_fields() -> frozenset[str]:
+    """The dotted names of the configuration's whole-number fields (annotated ``int``)."""
+    cfg = AreciboConfig()
+    names = set()
+    for f in dataclasses.fields(cfg):
+        sub = getattr(cfg, f.name)
+        if dataclasses.is_dataclass(sub):
+            names |= {f"{f.name}.{g.name}" for g in dataclasses.fields(sub) if g.type == "int"}
+        elif f.type == "int":
+            names.add(f.name)
+    return frozenset(names)
+
+
 def config_columns() -> list[str]:
     """Every configuration field a case table may set (dotted names)."""
-    import dataclasses
-
     cfg = AreciboConfig()
     names = sorted(TOP_LEVEL_CONFIG)
     for f in dataclasses.fields(cfg):

@@ -22,15 +22,20 @@ from pathlib import Path
 
 import tomllib
 
-from arecibo_casadi.config.fields import AreciboConfig, TowerGeometry, config_columns, flatten
+from arecibo_casadi.config.fields import AreciboConfig, TowerGeometry, config_columns, flatten, integer_fields
 from arecibo_casadi.errors import ConfigError
 
 SECTIONS = ("cables", "towers", "platform", "aero", "network")
 
 
+def field_keys() -> list[str]:
+    """Every dotted name :func:`from_dotted` sets (the configuration's fields, and ``towers.rigid``)."""
+    return sorted(set(config_columns()) | {"towers.rigid"})
+
+
 def valid_keys() -> list[str]:
-    """Every dotted name a file may set."""
-    return sorted(set(config_columns()) | {"preset", "towers.rigid"} - {"name"})
+    """Every dotted name a file may set (the fields, and ``preset``)."""
+    return sorted(set(field_keys()) | {"preset"})
 
 
 def _read(path: Path) -> dict:
@@ -51,7 +56,10 @@ def _is_full(data: dict) -> bool:
 
 
 def load_config_file(path: str | Path) -> tuple[AreciboConfig | None, str | None, dict]:
-    """(full configuration or None, preset name or None, dotted overrides) of the file at ``path``."""
+    """(full configuration or None, preset name or None, dotted overrides) of the file at ``path``.
+
+    The overrides are checked by :func:`check_keys` and normalised as :func:`from_dotted` takes them.
+    """
     path = Path(path)
     data = _read(path)
     if not isinstance(data, dict):
@@ -64,31 +72,69 @@ def load_config_file(path: str | Path) -> tuple[AreciboConfig | None, str | None
     if preset is not None and not isinstance(preset, str):
         raise ConfigError("preset", preset, "a preset name")
     dotted = flatten(data)
-    valid = valid_keys()
-    for key in dotted:
+    check_keys(dotted, where=f"--config {path.name}: ")
+    return None, preset, normalise(dotted)
+
+
+def check_keys(mapping, *, where: str = "", valid: list[str] | None = None) -> None:
+    """Refuse a dotted name not in ``valid`` (default: :func:`valid_keys`), with the closest valid names."""
+    valid = valid_keys() if valid is None else valid
+    for key in mapping:
         if key not in valid:
-            close = difflib.get_close_matches(key, valid, n=3, cutoff=0.6)
+            close = difflib.get_close_matches(str(key), valid, n=3, cutoff=0.6)
             hint = f"did you mean {', '.join(close)}? " if close else ""
-            raise ConfigError(
-                f"--config {path.name}: {key}", key, f"a configuration field ({hint}see `arecibo config show`)"
-            )
-    return None, preset, _normalise(dotted)
+            raise ConfigError(f"{where}{key}", key, f"a configuration field ({hint}see `arecibo config show`)")
 
 
-def _normalise(dotted: dict) -> dict:
-    """File values as :meth:`AreciboConfig.replace` takes them (tuples, a rigid tower, tower geometry)."""
-    out = dict(dotted)
-    rigid = out.pop("towers.rigid", None)
-    if rigid is True:
+#: a tower stiffness at or above this means rigid where the text cannot say infinity (JSON, a table cell)
+RIGID_FROM_N_PER_M = 1e19
+
+
+def normalise(mapping) -> dict:
+    """Values by dotted name as they come from text (TOML, JSON, a table cell, a flag), as
+    :meth:`AreciboConfig.replace` takes them.
+
+    ``towers.rigid = true`` and a stiffness of 1e19 N/m or more are a rigid tower; whole-number floats of integer
+    fields are ints; lists are tuples; ``network.removed`` may be one string of removals separated by spaces or
+    ``;`` (a table cell: ``"T3:aux:1; T3:main:1"``); ``towers.geometry`` entries may be tables of their fields.
+    """
+    out = dict(mapping)
+    if out.pop("towers.rigid", None) is True:
         out["towers.k_eff_n_per_m"] = math.inf
+    k = out.get("towers.k_eff_n_per_m")
+    if isinstance(k, (int, float)) and not isinstance(k, bool) and k >= RIGID_FROM_N_PER_M:
+        out["towers.k_eff_n_per_m"] = math.inf
+    for key in integer_fields() & set(out):
+        value = out[key]
+        if isinstance(value, float) and value.is_integer():
+            out[key] = int(value)
+    removed = out.get("network.removed")
+    if isinstance(removed, str):
+        out["network.removed"] = tuple(part for part in removed.replace(";", " ").split() if part)
     for key in ("network.removed", "platform.inertia_kg_m2"):
         if isinstance(out.get(key), list):
             out[key] = tuple(out[key])
-    if isinstance(out.get("network.length_overrides"), list):
+    if isinstance(out.get("network.length_overrides"), (list, tuple)):
         out["network.length_overrides"] = tuple(tuple(x) for x in out["network.length_overrides"])
-    if isinstance(out.get("towers.geometry"), list):
-        out["towers.geometry"] = tuple(TowerGeometry(**g) for g in out["towers.geometry"])
+    if isinstance(out.get("towers.geometry"), (list, tuple)):
+        out["towers.geometry"] = tuple(
+            g if isinstance(g, TowerGeometry) else TowerGeometry(**g) for g in out["towers.geometry"]
+        )
     return out
+
+
+def from_dotted(base: AreciboConfig, mapping, *, where: str = "") -> AreciboConfig:
+    """``base`` with the fields of ``mapping`` set by their dotted names (``{"platform.mass_kg": 623000.0}``).
+
+    The one way text becomes a configuration: the CLI's flags, the ``--config`` files, the sweep's case tables and
+    JSON all come through here, so a value means the same in each (see :func:`normalise`). An unknown name is a
+    ConfigError with the closest valid ones (``where`` prefixes the field it names); every value is validated by the
+    configuration dataclasses before any graph is built.
+    """
+    if not mapping:
+        return base
+    check_keys(mapping, where=where, valid=field_keys())
+    return base.replace(**normalise(mapping))
 
 
 def to_toml(config: AreciboConfig) -> str:
