@@ -15,6 +15,9 @@ The names a user needs are here::
 The other solvers are imported when first used, so ``import arecibo_casadi`` stays light.
 """
 
+import sys
+import types
+
 from arecibo_casadi.config.fields import (
     AeroConfig,
     AreciboConfig,
@@ -29,15 +32,15 @@ from arecibo_casadi.equilibrium import Equilibrium, solve_equilibrium
 from arecibo_casadi.errors import AreciboError, ConfigError, ConvergenceError, IntegrationError
 from arecibo_casadi.infra.provenance import VERSION
 from arecibo_casadi.model.wind import CALM, Ramp, SteadyWind, Turbulence, WindField
-from arecibo_casadi.simulate import Simulation, load_simulation, simulate
-from arecibo_casadi.simulate.settle import (
-    settle,  # the functions: they shadow their modules' names, which a lazy name cannot
-)
 
 __version__ = VERSION
 
 #: name -> (module, attribute) of the names imported on first use
 _LAZY = {
+    "simulate": ("simulate", "simulate"),
+    "Simulation": ("simulate", "Simulation"),
+    "load_simulation": ("simulate", "load_simulation"),
+    "settle": ("simulate.settle", "settle"),
     "modal_analysis": ("modal", "modal_analysis"),
     "ModalAnalysis": ("modal", "ModalAnalysis"),
     "optimise_attachment": ("optimise", "optimise_attachment"),
@@ -49,6 +52,24 @@ _LAZY = {
     "spectral_response": ("spectral", "spectral_response"),
     "SpectralResponse": ("spectral", "SpectralResponse"),
 }
+
+
+class _Package(types.ModuleType):
+    """This package, with ``simulate`` the function a user calls although it is a subpackage's name too.
+
+    The import system sets a package's attribute to its subpackage when that is first imported (by the CLI, say);
+    that would hide the function. The subpackage stays reachable as ``sys.modules["arecibo_casadi.simulate"]``.
+    """
+
+    def __setattr__(self, name, value):
+        if name in _FUNCTIONS_NAMED_AS_MODULES and isinstance(value, types.ModuleType):
+            return
+        super().__setattr__(name, value)
+
+
+#: the functions whose name is also a subpackage's (see :class:`_Package`)
+_FUNCTIONS_NAMED_AS_MODULES = {"simulate"}
+sys.modules[__name__].__class__ = _Package
 
 
 def __getattr__(name: str):

@@ -1290,7 +1290,34 @@ def cmd_cache(args) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
+class _NotThisCommand(Exception):
+    """Raised by ``add`` in :func:`build_parser` for a subcommand whose flags are not built."""
+
+
+#: the subcommands' builders, in the order ``arecibo --help`` lists them
+def _builders():
+    return (
+        _parser_equilibrium,
+        _parser_settle,
+        _parser_modal,
+        _parser_spectral,
+        _parser_calibrate,
+        _parser_simulate,
+        _parser_optimise,
+        _parser_study,
+        _parser_config,
+        _parser_sweep,
+        _parser_cache,
+    )
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The CLI's parser; with ``command``, only that subcommand's flags are built.
+
+    The other subcommands are still listed with their help (``arecibo --help`` and argparse's own errors read the
+    same), but their flags are not made: building simulate's imports the integrator registry, which
+    ``arecibo equilibrium`` would otherwise pay for (issue 24's whole-process time).
+    """
     fmt = HelpFormatter
     parser = _Parser(
         prog="arecibo",
@@ -1304,20 +1331,25 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
 
     def add(name, **kw):
-        return sub.add_parser(name, formatter_class=fmt, epilog=_epilog(), **kw)
+        made = sub.add_parser(name, formatter_class=fmt, epilog=_epilog(), **kw)
+        if command is not None and name != command:
+            raise _NotThisCommand
+        return made
 
-    _parser_equilibrium(add, sub)
-    _parser_settle(add, sub)
-    _parser_modal(add, sub)
-    _parser_spectral(add, sub)
-    _parser_calibrate(add, sub)
-    _parser_simulate(add, sub)
-    _parser_optimise(add, sub)
-    _parser_study(add, sub)
-    _parser_config(add, sub)
-    _parser_sweep(add, sub)
-    _parser_cache(add, sub)
+    for builder in _builders():
+        try:
+            builder(add, sub)
+        except _NotThisCommand:
+            pass
     return parser
+
+
+def _command_in(argv: list[str]) -> str | None:
+    """The subcommand ``argv`` names (its first word that is not a flag), or None."""
+    for word in argv:
+        if not word.startswith("-"):
+            return word
+    return None
 
 
 def _parser_equilibrium(add, sub) -> None:
@@ -1635,7 +1667,8 @@ def main(argv: list[str] | None = None) -> int:
         reset,
     )
 
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(_command_in(argv))
     reset()
     if threading.current_thread() is threading.main_thread():
         # a Ctrl-C anywhere in the command is recorded, so that an exception CasADi made of it is known as one

@@ -29,7 +29,7 @@ def _replace_command(monkeypatch, name: str, func) -> None:
     """Make subcommand ``name`` run ``func(args)`` (to drive an exit path on purpose)."""
     parser = cli.build_parser()
     parser._subparsers._group_actions[0].choices[name].set_defaults(func=func)
-    monkeypatch.setattr(cli, "build_parser", lambda: parser)
+    monkeypatch.setattr(cli, "build_parser", lambda command=None: parser)
 
 
 def test_exit_codes_are_documented_in_help(capsys):

@@ -454,3 +454,20 @@ def test_help_shows_the_real_defaults_and_no_none(capsys):
     assert "simulated time (default: 1500.0)" in flat["settle"]
     assert "steady wind speed, m/s (default: 0.0)" in flat["simulate"]
     assert "T1 on +X (0 deg), T2 at 120 deg, T3 at 240 deg" in flat["equilibrium"]
+
+
+def test_a_parser_built_for_one_command_reads_as_the_whole_one(monkeypatch):
+    """main builds only the named subcommand's flags: its --help, and the top level's, are those of the full
+    parser (the terminal width fixed so that both wrap alike)."""
+    monkeypatch.setenv("COLUMNS", "100")
+    whole = cli.build_parser()
+    assert cli.build_parser("equilibrium").format_help() == whole.format_help()
+    choices = next(a for a in whole._actions if isinstance(a, argparse._SubParsersAction)).choices
+    for name, sub in choices.items():
+        built = cli.build_parser(name)
+        assert built.format_help() == whole.format_help()
+        alone = next(a for a in built._actions if isinstance(a, argparse._SubParsersAction)).choices[name]
+        assert alone.format_help() == sub.format_help(), name
+        if name == "optimise":
+            assert _subparsers(built)["optimise"].format_help() == _subparsers(whole)["optimise"].format_help()
+    assert cli._command_in(["--version"]) is None and cli._command_in(["simulate", "--json"]) == "simulate"

@@ -145,3 +145,15 @@ def test_examples_run(tmp_path, script):
     )
     assert r.returncode == 0, r.stderr[-2000:]
     assert r.stdout.strip()
+
+
+def test_the_recorded_library_versions_are_the_installed_ones():
+    """provenance reads versions from the distributions' METADATA without importing them: the same as
+    importlib.metadata."""
+    from importlib.metadata import version
+
+    from arecibo_casadi.infra.provenance import installed_version, library_versions
+
+    for name in ("scipy", "pandas", "numpy", "casadi"):
+        assert installed_version(name) == version(name)
+    assert library_versions()["scipy"] == version("scipy")

@@ -42,6 +42,32 @@ def code_fingerprint(package_dir: Path = PACKAGE_DIR) -> str:
     return h.hexdigest()[:16]
 
 
+def installed_version(name: str) -> str:
+    """The installed version of the distribution ``name``, read from its metadata without importing it.
+
+    The ``Version:`` line of the ``METADATA`` in the ``*.dist-info`` folder beside the package, which is what
+    ``importlib.metadata.version`` reads; that function scans every distribution on the path first (0.03-0.07 s
+    here, a tenth of a warm ``arecibo equilibrium``), so it is used only where the folder is not beside the package.
+    """
+    import importlib.util
+
+    spec = importlib.util.find_spec(name)
+    if spec is not None and spec.origin is not None:
+        root = Path(spec.origin).parent.parent
+        for info in sorted(root.glob(f"{name}-*.dist-info")):
+            meta = info / "METADATA"
+            if meta.is_file():
+                with meta.open(encoding="utf-8") as f:
+                    for line in f:
+                        if line.startswith("Version:"):
+                            return line.split(":", 1)[1].strip()
+                        if not line.strip():
+                            break  # the headers end at the first blank line
+    from importlib.metadata import version
+
+    return version(name)
+
+
 @functools.lru_cache(maxsize=1)
 def library_versions() -> dict:
     """The versions of the libraries a result depends on.
@@ -49,16 +75,14 @@ def library_versions() -> dict:
     scipy's and pandas's are read from their installed metadata rather than by importing them: an import costs
     up to 0.4 s, which a command that uses neither (``arecibo equilibrium``) would pay only to record them.
     """
-    from importlib.metadata import version
-
     import casadi
 
     return {
         "arecibo_casadi": VERSION,
         "casadi": casadi.__version__,
         "numpy": np.__version__,
-        "scipy": version("scipy"),
-        "pandas": version("pandas"),
+        "scipy": installed_version("scipy"),
+        "pandas": installed_version("pandas"),
     }
 
 

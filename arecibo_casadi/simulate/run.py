@@ -21,7 +21,6 @@ The callers are policies on it: :func:`~arecibo_casadi.simulate.simulate` runs e
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -29,6 +28,7 @@ import numpy as np
 from arecibo_casadi.errors import ConfigError, IntegrationError
 from arecibo_casadi.infra.interrupt import Interrupted, sigint_guard, was_interrupt
 from arecibo_casadi.infra.interrupt import pending as interrupt_pending
+from arecibo_casadi.infra.progress import LazyBar
 from arecibo_casadi.model.wind import Ramp, SteadyWind, WindField
 from arecibo_casadi.simulate.integrators import Backend, ChunkStats, Runner, SolverOptions, make_runner
 from arecibo_casadi.simulate.problem import Problem
@@ -224,9 +224,7 @@ class RunLoop:
         sizes = self.prepare(n_out, dt, chunk_outputs)  # built already where the caller prepared
         bar = None
         if progress:
-            from tqdm import tqdm
-
-            bar = tqdm(total=n_out, desc=progress, unit="out", delay=2.0, file=sys.stderr)
+            bar = LazyBar(n_out, progress, "out")
         blocks = [np.asarray(z, float)[:, None]]
         done = 0
         try:

@@ -128,15 +128,13 @@ class Steps:
     a study has run 2 s. Use as a context manager; :meth:`done` after each step, naming it."""
 
     def __init__(self, name: str, total: int | None = None, unit: str = "step"):
-        import sys
+        from arecibo_casadi.infra.progress import LazyBar
 
-        from tqdm import tqdm
-
-        self.bar = tqdm(total=total, desc=name, unit=unit, delay=2.0, file=sys.stderr)
+        self.bar = LazyBar(total, name, unit)
 
     def done(self, what: str = "") -> None:
         if what:
-            self.bar.set_postfix_str(what, refresh=False)
+            self.bar.set_postfix_str(what)
         self.bar.update(1)
 
     def __enter__(self):
