@@ -449,26 +449,27 @@ def check_calibration(config: AreciboConfig, fields, observations) -> None:
             _get(config, o.per)
 
 
-def calibrate(
-    config: AreciboConfig,
-    fields: tuple[FitField, ...] | list[FitField],
-    observations: tuple[Observation, ...] | list[Observation],
-    *,
-    tol: float = 1e-10,
-    max_iter: int = 200,
-) -> Calibration:
-    """Fit ``fields`` of ``config`` to ``observations`` (the programme of the module docstring)."""
-    fields, observations = tuple(fields), tuple(observations)
-    check_calibration(config, fields, observations)
-    t0 = time.perf_counter()
-    start_cfg = (
-        config.replace(**{f.name: f.start for f in fields if f.start is not None})
-        if any(f.start is not None for f in fields)
-        else config
-    )
-    structure = structure_of(start_cfg)
-    system = build_system(structure)
-    nq = system.nq
+@dataclass
+class _Programme:
+    """The calibration's NLP in CasADi (scaled unknowns ``x_theta``; the state and the rates' sensitivities ``z``)."""
+
+    start_cfg: AreciboConfig
+    theta0: np.ndarray  #: the fitted fields' start values
+    scales: np.ndarray  #: unknown j is (value_j - theta0_j) / scales_j
+    pz0: np.ndarray  #: the model parameters and tower-top height at the start
+    kinds: list  #: (kind, index) of each observation's quantity
+    rates: list  #: the observations of a rate (``per``)
+    rate_dirs: dict  #: observation -> direction of its ``per`` field in (p, z_top)
+    rate_fn: ca.Function
+    x_theta: ca.MX
+    z: ca.MX
+    r: ca.MX  #: the observations' residuals, in units of their uncertainty
+    g: ca.MX  #: the balance (and each rate's linearised balance), = 0
+    solver: ca.Function
+
+
+def _fit_directions(start_cfg: AreciboConfig, fields) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(theta0, scales, gmat): the fields' start values, their scales, and (p, z_top) per unit scaled unknown."""
     directions, theta0 = [], []
     for i, f in enumerate(fields):
         g, v = _affine_direction(start_cfg, f.name, f"fit[{i}].field")
@@ -476,9 +477,12 @@ def calibrate(
         theta0.append(v)
     theta0 = np.array(theta0)
     scales = np.maximum(np.abs(theta0), 1.0)
-    pz0 = np.append(model_parameters(start_cfg), start_cfg.tower_top_z_m)
-    gmat = np.column_stack(directions) * scales  # per unit of the scaled unknowns
-    kinds = [_quantity_index(start_cfg, o.quantity, f"observation[{i}].quantity") for i, o in enumerate(observations)]
+    return theta0, scales, np.column_stack(directions) * scales
+
+
+def _rate_directions(start_cfg, fields, observations, theta0, scales) -> tuple[list, dict]:
+    """The observations of a rate and the direction of each one's ``per`` field; ConfigError where a fitted field
+    would change that direction."""
     rates = [i for i, o in enumerate(observations) if o.per is not None]
     rate_dirs = {i: _affine_direction(start_cfg, observations[i].per, f"observation[{i}].per")[0] for i in rates}
     for i in rates:
@@ -492,14 +496,23 @@ def calibrate(
                     observations[i].per,
                     f"a field whose effect does not depend on the fitted field {f.name}",
                 )
+    return rates, rate_dirs
 
-    # the programme in CasADi
+
+def _programme(start_cfg, fields, observations, tol: float, max_iter: int) -> _Programme:
+    """The NLP: least squares of the observations subject to the static balance (and each rate's linearisation)."""
+    structure = structure_of(start_cfg)
+    system = build_system(structure)
+    nq = system.nq
+    theta0, scales, gmat = _fit_directions(start_cfg, fields)
+    pz0 = np.append(model_parameters(start_cfg), start_cfg.tower_top_z_m)
+    kinds = [_quantity_index(start_cfg, o.quantity, f"observation[{i}].quantity") for i, o in enumerate(observations)]
+    rates, rate_dirs = _rate_directions(start_cfg, fields, observations, theta0, scales)
     x_theta = ca.MX.sym("theta", len(fields))
     q = ca.MX.sym("q", nq)
     ss = {i: ca.MX.sym(f"s{i}", nq) for i in rates}
     pz = ca.DM(pz0) + ca.mtimes(ca.DM(gmat), x_theta)
-    p = pz[:-1]
-    res = system.static_residual(q, ca.vertcat(ca.DM.zeros(3), p))
+    res = system.static_residual(q, ca.vertcat(ca.DM.zeros(3), pz[:-1]))
     quantities, rate_fn, slices = _programme_functions(structure)
     y_all = quantities(q, pz)
     n_y = int(y_all.numel())
@@ -530,49 +543,57 @@ def calibrate(
         # GB at the as-built network); quasi-Newton on the few fitted fields converges as well
         opts["ipopt.hessian_approximation"] = "limited-memory"
     solver = ca.nlpsol("calibrate", "ipopt", nlp, opts)
-    eq0 = solve_equilibrium(start_cfg)
+    return _Programme(start_cfg, theta0, scales, pz0, kinds, rates, rate_dirs, rate_fn, x_theta, z, r, g, solver)
+
+
+def _start_point(prog: _Programme, n_fields: int) -> np.ndarray:
+    """The unknowns at the start: the fields unchanged, the start's equilibrium and its rates' sensitivities."""
+    eq0 = solve_equilibrium(prog.start_cfg)
+    system = build_system(structure_of(prog.start_cfg))
+    nq = system.nq
     s0 = []
-    if rates:
+    if prog.rates:
         # the start's sensitivities: R_q s = -R_pz d at the start's equilibrium (one dense solve per rate)
         q_sx = ca.SX.sym("q", nq)
-        res_sx = system.static_residual(q_sx, ca.vertcat(ca.DM.zeros(3), ca.DM(pz0[:-1])))
+        res_sx = system.static_residual(q_sx, ca.vertcat(ca.DM.zeros(3), ca.DM(prog.pz0[:-1])))
         r_q0 = np.asarray(ca.Function("rq0", [q_sx], [ca.jacobian(res_sx, q_sx)])(eq0.q))
-        for i in rates:
-            rhs = np.asarray(rate_fn(eq0.q, pz0, np.zeros(nq), rate_dirs[i])[0]).ravel()
+        for i in prog.rates:
+            rhs = np.asarray(prog.rate_fn(eq0.q, prog.pz0, np.zeros(nq), prog.rate_dirs[i])[0]).ravel()
             s0.append(np.linalg.solve(r_q0, -rhs))
-    x0 = np.concatenate([np.zeros(len(fields)), eq0.q, *s0])
-    lbx = np.full(x0.size, -np.inf)
-    ubx = np.full(x0.size, np.inf)
+    return np.concatenate([np.zeros(n_fields), eq0.q, *s0])
+
+
+def _bounds(prog: _Programme, fields, size: int) -> tuple[np.ndarray, np.ndarray]:
+    """The unknowns' bounds: each field's, scaled; the others free."""
+    lbx = np.full(size, -np.inf)
+    ubx = np.full(size, np.inf)
     for j, f in enumerate(fields):
         if f.lower is not None:
-            lbx[j] = (f.lower - theta0[j]) / scales[j]
+            lbx[j] = (f.lower - prog.theta0[j]) / prog.scales[j]
         if f.upper is not None:
-            ubx[j] = (f.upper - theta0[j]) / scales[j]
-    t_nlp = time.perf_counter()
-    sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=0.0, ubg=0.0)
-    nlp_time = time.perf_counter() - t_nlp
-    stats = solver.stats()
-    xs = np.asarray(sol["x"]).ravel()
-    gval = np.asarray(sol["g"]).ravel()
-    if not stats.get("success", False) or not np.all(np.isfinite(xs)):
-        raise ConvergenceError(
-            "IPOPT did not fit the observations",
-            residual_norm=float(np.max(np.abs(gval))) if gval.size else math.nan,
-            iterations=int(stats.get("iter_count", -1)),
-            detail=f"{stats.get('return_status', '')}; fields {[f.name for f in fields]} from {theta0.tolist()}",
-        )
-    values = theta0 + scales * xs[: len(fields)]
+            ubx[j] = (f.upper - prog.theta0[j]) / prog.scales[j]
+    return lbx, ubx
 
-    # standard errors: J = dr/dtheta along the constraints (implicit function theorem), cov = (J^T J)^-1
+
+def _standard_errors(prog: _Programme, observations, xs: np.ndarray, n_fields: int, residual: float, iterations: int):
+    """(jr, fitted, cov, se): the observations' Jacobian per unit of each field along the constraints (implicit
+    function theorem), the fitted observations, cov = (J^T J)^-1 and its standard errors. ConvergenceError where
+    the observations do not determine the fields."""
     jac = ca.Function(
         "calibration_jacobian",
-        [x_theta, z],
-        [ca.jacobian(r, x_theta), ca.jacobian(r, z), ca.jacobian(g, x_theta), ca.jacobian(g, z)],
+        [prog.x_theta, prog.z],
+        [
+            ca.jacobian(prog.r, prog.x_theta),
+            ca.jacobian(prog.r, prog.z),
+            ca.jacobian(prog.g, prog.x_theta),
+            ca.jacobian(prog.g, prog.z),
+        ],
     )
-    r_t, r_z, g_t, g_z = (np.asarray(m) for m in jac(xs[: len(fields)], xs[len(fields) :]))
+    theta, z = xs[:n_fields], xs[n_fields:]
+    r_t, r_z, g_t, g_z = (np.asarray(m) for m in jac(theta, z))
     dz = -np.linalg.solve(g_z, g_t)
-    jr = (r_z @ dz + r_t) / scales  # per unit of each field
-    fitted = np.asarray(ca.Function("r", [x_theta, z], [r])(xs[: len(fields)], xs[len(fields) :])).ravel()
+    jr = (r_z @ dz + r_t) / prog.scales  # per unit of each field
+    fitted = np.asarray(ca.Function("r", [prog.x_theta, prog.z], [prog.r])(theta, z)).ravel()
     fitted = np.array([o.value + o.uncertainty * v for o, v in zip(observations, fitted, strict=True)])
     jtj = jr.T @ jr
     try:
@@ -582,14 +603,15 @@ def calibrate(
     if not np.all(np.isfinite(cov)) or np.linalg.cond(jtj) > 1e14:
         raise ConvergenceError(
             "the observations do not determine the fitted fields (J^T J is singular)",
-            residual_norm=float(np.max(np.abs(gval))),
-            iterations=int(stats.get("iter_count", -1)),
+            residual_norm=residual,
+            iterations=iterations,
             detail=f"condition number {np.linalg.cond(jtj):.3g}; fit fewer fields or add observations",
         )
-    se = np.sqrt(np.diag(cov))
+    return jr, fitted, cov, np.sqrt(np.diag(cov))
 
-    # the fit against the rootfinder: the fitted configuration solved again, every observation recomputed
-    fitted_cfg = start_cfg.replace(**{f.name: float(v) for f, v in zip(fields, values, strict=True)})
+
+def _rootfinder_values(fitted_cfg: AreciboConfig, observations, kinds) -> np.ndarray:
+    """Every observation recomputed by the rootfinder on the fitted configuration (a rate by central differences)."""
     eq = solve_equilibrium(fitted_cfg)
     again = []
     for i, o in enumerate(observations):
@@ -604,13 +626,55 @@ def calibrate(
                 for s in (-1.0, 1.0)
             ]
             again.append((ys[1] - ys[0]) / (2 * h))
-    again = np.array(again)
+    return np.array(again)
+
+
+def calibrate(
+    config: AreciboConfig,
+    fields: tuple[FitField, ...] | list[FitField],
+    observations: tuple[Observation, ...] | list[Observation],
+    *,
+    tol: float = 1e-10,
+    max_iter: int = 200,
+) -> Calibration:
+    """Fit ``fields`` of ``config`` to ``observations`` (the programme of the module docstring)."""
+    fields, observations = tuple(fields), tuple(observations)
+    check_calibration(config, fields, observations)
+    t0 = time.perf_counter()
+    start_cfg = (
+        config.replace(**{f.name: f.start for f in fields if f.start is not None})
+        if any(f.start is not None for f in fields)
+        else config
+    )
+    prog = _programme(start_cfg, fields, observations, tol, max_iter)
+    x0 = _start_point(prog, len(fields))
+    lbx, ubx = _bounds(prog, fields, x0.size)
+    t_nlp = time.perf_counter()
+    sol = prog.solver(x0=x0, lbx=lbx, ubx=ubx, lbg=0.0, ubg=0.0)
+    nlp_time = time.perf_counter() - t_nlp
+    stats = prog.solver.stats()
+    iterations = int(stats.get("iter_count", -1))
+    xs = np.asarray(sol["x"]).ravel()
+    gval = np.asarray(sol["g"]).ravel()
+    if not stats.get("success", False) or not np.all(np.isfinite(xs)):
+        raise ConvergenceError(
+            "IPOPT did not fit the observations",
+            residual_norm=float(np.max(np.abs(gval))) if gval.size else math.nan,
+            iterations=iterations,
+            detail=f"{stats.get('return_status', '')}; fields {[f.name for f in fields]} from {prog.theta0.tolist()}",
+        )
+    values = prog.theta0 + prog.scales * xs[: len(fields)]
+    jr, fitted, cov, se = _standard_errors(prog, observations, xs, len(fields), float(np.max(np.abs(gval))), iterations)
+
+    # the fit against the rootfinder: the fitted configuration solved again, every observation recomputed
+    fitted_cfg = start_cfg.replace(**{f.name: float(v) for f, v in zip(fields, values, strict=True)})
+    again = _rootfinder_values(fitted_cfg, observations, prog.kinds)
     gap = np.abs(again - fitted) / np.array([o.uncertainty for o in observations])
     if np.max(gap) > 1e-3:
         raise ConvergenceError(
             "the fit and the rootfinder disagree on the fitted configuration",
             residual_norm=float(np.max(gap)),
-            iterations=int(stats.get("iter_count", -1)),
+            iterations=iterations,
             detail="observations (fit, rootfinder): "
             + "; ".join(f"{o.label} ({a:.6g}, {b:.6g})" for o, a, b in zip(observations, fitted, again, strict=True)),
         )
@@ -624,7 +688,7 @@ def calibrate(
         rootfinder=again,
         config=fitted_cfg,
         start_config=start_cfg,
-        iterations=int(stats.get("iter_count", -1)),
+        iterations=iterations,
         status=str(stats.get("return_status", "")),
         solve_time_s=nlp_time,
         extras={
