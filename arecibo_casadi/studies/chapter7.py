@@ -118,90 +118,89 @@ def main(argv=None) -> int:
     return present(res, out, args, t0)
 
 
-def present(res: pd.DataFrame, out, args, t0: float) -> int:
-    """Presenting: the CSV, figures and markdown of ``sensitivity`` from the swept results ``res``."""
-    res.to_csv(out / "sensitivity.csv", index=False)
-    figs = _figures(res)
-
-    ours, sections = {}, []
-    fig, axes = plt.subplots(len(VARIABLES) + 1, 5, figsize=(16, 3 * (len(VARIABLES) + 1)))
-    for row, (variable, column, _, _) in enumerate(VARIABLES):
-        sel = (res.variable == variable) & res[column].notna()
-        x = res.loc[sel, column].to_numpy(dtype=float)
-        f = figs[sel]
-        ours[variable] = tuple(_trend(f[c].to_numpy()) for c in COLUMNS_7_7)
-        for col, name in enumerate(COLUMNS_7_7):
-            ax = axes[row, col]
-            ax.plot(x, f[name], "o-")
-            ax.set_xlabel(X_LABELS.get(column, column), fontsize=8)
-            ax.set_ylabel(PANEL_LABELS[name], fontsize=8)
-            ax.tick_params(labelsize=7)
-            ax.grid(True, alpha=0.3)
-        axes[row, 0].set_title(variable, fontsize=9, loc="left")
-        table = res.loc[sel, ["test", column]].reset_index(drop=True).join(f.reset_index(drop=True))
-        table["static_error_in_fp"] = res.loc[sel, "static_error_in_fp_m"].to_numpy()
-        table["static_tilt"] = res.loc[sel, "static_tilt_rad"].to_numpy()
+def _variable_section(res: pd.DataFrame, figs: pd.DataFrame, variable: str, column: str, axes) -> tuple:
+    """(trend of each table 7.7 column, markdown lines) of one swept variable; its panels drawn on ``axes``."""
+    sel = (res.variable == variable) & res[column].notna()
+    x = res.loc[sel, column].to_numpy(dtype=float)
+    f = figs[sel]
+    trend = tuple(_trend(f[c].to_numpy()) for c in COLUMNS_7_7)
+    for col, name in enumerate(COLUMNS_7_7):
+        ax = axes[col]
+        ax.plot(x, f[name], "o-")
+        ax.set_xlabel(X_LABELS.get(column, column), fontsize=8)
+        ax.set_ylabel(PANEL_LABELS[name], fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.grid(True, alpha=0.3)
+    axes[0].set_title(variable, fontsize=9, loc="left")
+    table = res.loc[sel, ["test", column]].reset_index(drop=True).join(f.reset_index(drop=True))
+    table["static_error_in_fp"] = res.loc[sel, "static_error_in_fp_m"].to_numpy()
+    table["static_tilt"] = res.loc[sel, "static_tilt_rad"].to_numpy()
+    sections = [
+        f"### {variable} (tests {int(table.test.min())}-{int(table.test.max())})",
+        "",
+        markdown_table(table, ".4g"),
+        "",
+    ]
+    if column in THESIS_CHANGES:
+        quoted, (lo, hi), where = THESIS_CHANGES[column]
+        change = float(f.error_in_fp.iloc[-1] - f.error_in_fp.iloc[0])
         sections += [
-            f"### {variable} (tests {int(table.test.min())}-{int(table.test.max())})",
-            "",
-            markdown_table(table, ".4g"),
+            f"Thesis ({where}): from {lo:g} to {hi:g} the error in the focal plane changes by {1e3 * quoted:+.2g} mm. "
+            f"Ours: {1e3 * change:+.3g} mm; {within(change, quoted, THESIS_NUMBER_TOL)}.",
             "",
         ]
-        if column in THESIS_CHANGES:
-            quoted, (lo, hi), where = THESIS_CHANGES[column]
-            change = float(f.error_in_fp.iloc[-1] - f.error_in_fp.iloc[0])
-            sections += [
-                f"Thesis ({where}): from {lo:g} to {hi:g} the error in the focal plane changes by {1e3 * quoted:+.2g} mm. "
-                f"Ours: {1e3 * change:+.3g} mm; {within(change, quoted, THESIS_NUMBER_TOL)}.",
-                "",
-            ]
-        if column == "towers.n_backstay":
-            rigid = res[(res.variable == variable) & res["towers.k_eff_n_per_m"].notna()]
-            rf = _figures(rigid)
-            sections += [
-                f"Test 63 (k_eff infinite, no tower motion): error in FP {rf.error_in_fp.iloc[0]:.4g} m, tilt "
-                f"{rf.tilt.iloc[0]:.4g} rad, tension per cable {rf.tension_per_cable.iloc[0]:.4g} N.",
-                "",
-            ]
-        if column == "platform.mass_kg":
-            sections += [
-                "Table 7.5: minimum breaking strength 4.6439e6 N per mainstay; the thesis reaches it at 1000 t "
-                f"(about 4.5e6 N per cable). Ours at 1000 t: {f.tension_per_cable.iloc[-1]:.4g} N per cable (70 s average "
-                f"of the first element), {res.loc[sel, 'static_max_tension_per_cable_n'].iloc[-1]:.4g} N the largest "
-                "element in the steady state.",
-                "",
-            ]
+    if column == "towers.n_backstay":
+        rigid = res[(res.variable == variable) & res["towers.k_eff_n_per_m"].notna()]
+        rf = _figures(rigid)
+        sections += [
+            f"Test 63 (k_eff infinite, no tower motion): error in FP {rf.error_in_fp.iloc[0]:.4g} m, tilt "
+            f"{rf.tilt.iloc[0]:.4g} rad, tension per cable {rf.tension_per_cable.iloc[0]:.4g} N.",
+            "",
+        ]
+    if column == "platform.mass_kg":
+        sections += [
+            "Table 7.5: minimum breaking strength 4.6439e6 N per mainstay; the thesis reaches it at 1000 t "
+            f"(about 4.5e6 N per cable). Ours at 1000 t: {f.tension_per_cable.iloc[-1]:.4g} N per cable (70 s average "
+            f"of the first element), {res.loc[sel, 'static_max_tension_per_cable_n'].iloc[-1]:.4g} N the largest "
+            "element in the steady state.",
+            "",
+        ]
+    return trend, sections
+
+
+def _plasma_section(res: pd.DataFrame, axes) -> tuple:
+    """(trend of each table 7.7 column, markdown lines) of the plasma rope against steel; panels on ``axes``."""
     plasma = res[res.variable == "Using Plasma Rope"].reset_index(drop=True)
     base = res[res.variable == "Plasma baseline (original)"].reset_index(drop=True)
     fp, fb = _figures(plasma), _figures(base)
     # the plasma trend is plasma against steel at the same speeds (averaged over the speeds)
-    ours["Using Plasma Rope"] = tuple(
-        _trend(np.array([float(np.mean(fb[c])), float(np.mean(fp[c]))])) for c in COLUMNS_7_7
-    )
+    trend = tuple(_trend(np.array([float(np.mean(fb[c])), float(np.mean(fp[c]))])) for c in COLUMNS_7_7)
     for col, name in enumerate(COLUMNS_7_7):
-        ax = axes[-1, col]
+        ax = axes[col]
         ax.plot(plasma.wind_speed_m_s, fp[name], "o-", label="plasma rope")
         ax.plot(base.wind_speed_m_s, fb[name], "s--", label="steel (original)")
         ax.set_xlabel("wind speed [m/s]", fontsize=8)
         ax.set_ylabel(PANEL_LABELS[name], fontsize=8)
         ax.tick_params(labelsize=7)
         ax.grid(True, alpha=0.3)
-    axes[-1, 0].set_title("Using plasma rope, against steel", fontsize=9, loc="left")
-    axes[-1, 0].legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(out / "sensitivity.png", dpi=100)
-    plt.close(fig)
+    axes[0].set_title("Using plasma rope, against steel", fontsize=9, loc="left")
+    axes[0].legend(fontsize=7)
     ptable = pd.DataFrame({"test": plasma.test, "wind_speed_m_s": plasma.wind_speed_m_s})
     for c in COLUMNS_7_7:
         ptable[f"plasma_{c}"] = fp[c]
         ptable[f"steel_{c}"] = fb[c]
-    sections += [
+    sections = [
         "### Using plasma rope (tests 73-79), against steel at the same speeds",
         "",
         markdown_table(ptable, ".4g"),
         "",
     ]
 
+    return trend, sections
+
+
+def _table_7_7(ours: dict) -> pd.DataFrame:
+    """Table 7.7: the thesis's trends against ours, entry by entry."""
     rows = []
     for variable, thesis in THESIS_7_7.items():
         mine = ours.get(variable, ("",) * 5)
@@ -210,7 +209,24 @@ def present(res: pd.DataFrame, out, args, t0: float) -> int:
             rows.append(
                 {"variable": variable, "quantity": c, "thesis": t, "ours": m, "agree": "yes" if agree else "no"}
             )
-    cmp = pd.DataFrame(rows)
+    return pd.DataFrame(rows)
+
+
+def present(res: pd.DataFrame, out, args, t0: float) -> int:
+    """Presenting: the CSV, figures and markdown of ``sensitivity`` from the swept results ``res``."""
+    res.to_csv(out / "sensitivity.csv", index=False)
+    figs = _figures(res)
+    ours, sections = {}, []
+    fig, axes = plt.subplots(len(VARIABLES) + 1, 5, figsize=(16, 3 * (len(VARIABLES) + 1)))
+    for row, (variable, column, _, _) in enumerate(VARIABLES):
+        ours[variable], lines = _variable_section(res, figs, variable, column, axes[row])
+        sections += lines
+    ours["Using Plasma Rope"], lines = _plasma_section(res, axes[-1])
+    sections += lines
+    fig.tight_layout()
+    fig.savefig(out / "sensitivity.png", dpi=100)
+    plt.close(fig)
+    cmp = _table_7_7(ours)
     peak_defl = res[[f"tower_deflection_t{c}_m_peak" for c in (1, 2, 3)]].abs().max(axis=1)
     peak_row = res.loc[peak_defl.idxmax()]
     peak_test = "?" if pd.isna(peak_row.test) else int(peak_row.test)
