@@ -128,19 +128,22 @@ def compute_settle(quick: bool = False) -> dict:
     }
 
 
-def present_settle(res: dict, out, args, t0: float) -> int:
-    """Figures 6.3 and 6.4, the table and ``settle_chapter6.md`` from :func:`compute_settle`'s results."""
-    config, span, eq, eq_literal = res["config"], res["span"], res["eq"], res["eq_literal"]
-    thesis, literal, damped = res["thesis"], res["literal"], res["damped"]
-    runs = (
-        (thesis, "settle, cable damping of errata 3 (thesis)", "errata 3 (C = 2 xi A sqrt(rho E))"),
-        (literal, "settle, eq. 3.11 read literally", "eq. 3.11 literal (C = 2 xi T / sqrt(g))"),
-        (damped, "settle, + 0.5 1/s damping", "errata 3 + mass-proportional 0.5 1/s"),
+def _settle_runs(res: dict) -> tuple:
+    """The three settles: (result, row label, legend)."""
+    return (
+        (res["thesis"], "settle, cable damping of errata 3 (thesis)", "errata 3 (C = 2 xi A sqrt(rho E))"),
+        (res["literal"], "settle, eq. 3.11 read literally", "eq. 3.11 literal (C = 2 xi T / sqrt(g))"),
+        (res["damped"], "settle, + 0.5 1/s damping", "errata 3 + mass-proportional 0.5 1/s"),
     )
+
+
+def _settle_figure(res: dict, path) -> None:
+    """Figures 6.3 and 6.4 of the three settles."""
+    config, span, eq, runs = res["config"], res["span"], res["eq"], _settle_runs(res)
     # figure 6.3: the performance metrics; figure 6.4: the tower tops (the three move alike: the release is symmetric)
     fig, axes = plt.subplots(4, 1, figsize=(8, 10), sharex=True)
-    for res, _, legend in runs:
-        h = res.history[res.history.time_s <= span]
+    for run, _, legend in runs:
+        h = run.history[run.history.time_s <= span]
         axes[0].plot(
             h.time_s, np.hypot(h.cm_x_m - eq.cm_position_m[0], h.cm_y_m - eq.cm_position_m[1]), lw=1, label=legend
         )
@@ -162,9 +165,14 @@ def present_settle(res: dict, out, args, t0: float) -> int:
     axes[0].set_title(f"figures 6.3 and 6.4: release from the unstretched state, first {span:g} s", fontsize=9)
     axes[3].set_xlabel("time [s]")
     fig.tight_layout()
-    fig.savefig(out / "settle_chapter6.png", dpi=110)
+    fig.savefig(path, dpi=110)
     plt.close(fig)
-    rows = pd.DataFrame(
+
+
+def _settle_table(res: dict) -> pd.DataFrame:
+    """The rootfinder and each settle: where it ended, how far from the rootfinder, how still."""
+    eq, runs = res["eq"], _settle_runs(res)
+    return pd.DataFrame(
         [
             {
                 "run": "rootfinder",
@@ -193,6 +201,14 @@ def present_settle(res: dict, out, args, t0: float) -> int:
             ],
         ]
     )
+
+
+def present_settle(res: dict, out, args, t0: float) -> int:
+    """Figures 6.3 and 6.4, the table and ``settle_chapter6.md`` from :func:`compute_settle`'s results."""
+    span, eq, eq_literal = res["span"], res["eq"], res["eq_literal"]
+    runs = _settle_runs(res)
+    _settle_figure(res, out / "settle_chapter6.png")
+    rows = _settle_table(res)
     rows.to_csv(out / "settle_chapter6.csv", index=False)
     p2p = {label: r.late_amplitude_m() for r, label, _ in runs}
     thesis_p2p, literal_p2p = p2p[runs[0][1]], p2p[runs[1][1]]
@@ -247,9 +263,7 @@ def main_wind_speed(argv=None) -> int:
     return present_wind_speed(res, out, args, t0)
 
 
-def present_wind_speed(res: pd.DataFrame, out, args, t0: float) -> int:
-    """Presenting: the CSV, figures and markdown of ``wind_speed`` from the swept results ``res``."""
-    res.to_csv(out / "wind_speed.csv", index=False)
+def _wind_speed_figure(res: pd.DataFrame, path) -> None:
     fig, axes = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
     for ax, metric, unit in zip(axes, ("error_in_fp_m", "error_out_fp_m", "tilt_rad"), ("m", "m", "rad"), strict=True):
         ax.plot(res.wind_speed_m_s, res[f"{metric}_avg"], "o-", label="70 s average")
@@ -260,8 +274,13 @@ def present_wind_speed(res: pd.DataFrame, out, args, t0: float) -> int:
     axes[0].legend(fontsize=8)
     axes[-1].set_xlabel("wind speed [m/s]")
     fig.tight_layout()
-    fig.savefig(out / "wind_speed.png", dpi=110)
+    fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def _wind_speed_claims(res: pd.DataFrame) -> dict:
+    """The numbers the wind-speed report sets beside the thesis's: the U^2 fits and their deviations, the tilt at
+    20 m/s, the tower motion at 30 m/s read two ways, the largest error out of the focal plane."""
     # quadratic trend: fit a U^2 to the averages above 0
     windy = res[res.wind_speed_m_s > 0]
     coef = {
@@ -287,6 +306,24 @@ def present_wind_speed(res: pd.DataFrame, out, args, t0: float) -> int:
         float(np.max(at30[[f"tower_deflection_t{c}_m_max" for c in towers]].to_numpy())) if len(at30) else float("nan")
     )
     err_out = float(res.error_out_fp_m_avg.abs().max())
+    return {
+        "coef": coef,
+        "fit_err": fit_err,
+        "tilt20": tilt20,
+        "defl30": defl30,
+        "defl30_inward": defl30_inward,
+        "err_out": err_out,
+    }
+
+
+def present_wind_speed(res: pd.DataFrame, out, args, t0: float) -> int:
+    """Presenting: the CSV, figures and markdown of ``wind_speed`` from the swept results ``res``."""
+    res.to_csv(out / "wind_speed.csv", index=False)
+    _wind_speed_figure(res, out / "wind_speed.png")
+    c = _wind_speed_claims(res)
+    coef, fit_err, tilt20, defl30, defl30_inward, err_out = (
+        c[k] for k in ("coef", "fit_err", "tilt20", "defl30", "defl30_inward", "err_out")
+    )
     table = res[
         [
             "test",
@@ -404,12 +441,13 @@ def main_turbulence(argv=None) -> int:
     return present_turbulence(res, out, args, t0)
 
 
-def present_turbulence(res: pd.DataFrame, out, args, t0: float) -> int:
-    """Presenting: the CSV, figures and markdown of ``turbulence`` from the swept results ``res``."""
-    res.to_csv(out / "turbulence.csv", index=False)
-    turb = res[res.turbulence_intensity.notna()]
-    steady = res[res.turbulence_intensity.isna()].set_index("wind_speed_m_s")
-    metrics = ("error_in_fp_m", "error_out_fp_m", "tilt_rad")
+#: the metrics the turbulence study sets beside their steady values
+TURBULENCE_METRICS = ("error_in_fp_m", "error_out_fp_m", "tilt_rad")
+
+
+def _turbulence_summary(turb: pd.DataFrame, steady: pd.DataFrame) -> pd.DataFrame:
+    """Per mean speed: the seeds' averages (mean, std) and peaks beside the steady run's."""
+    metrics = TURBULENCE_METRICS
     summary = []
     for speed, grp in turb.groupby("wind_speed_m_s"):
         row = {"wind_speed_m_s": speed, "seeds": len(grp)}
@@ -420,8 +458,11 @@ def present_turbulence(res: pd.DataFrame, out, args, t0: float) -> int:
             row[f"{m}_steady_avg"] = steady.loc[speed, f"{m}_avg"]
             row[f"{m}_steady_peak"] = abs(steady.loc[speed, f"{m}_peak"])
         summary.append(row)
-    summary = pd.DataFrame(summary)
-    summary.to_csv(out / "turbulence_summary.csv", index=False)
+    return pd.DataFrame(summary)
+
+
+def _turbulence_figure(summary: pd.DataFrame, path) -> None:
+    metrics = TURBULENCE_METRICS
     fig, axes = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
     for ax, m in zip(axes, metrics, strict=True):
         ax.errorbar(
@@ -440,8 +481,13 @@ def present_turbulence(res: pd.DataFrame, out, args, t0: float) -> int:
     axes[0].legend(fontsize=7)
     axes[-1].set_xlabel("mean wind speed [m/s]")
     fig.tight_layout()
-    fig.savefig(out / "turbulence.png", dpi=110)
+    fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def _turbulence_ratios(turb: pd.DataFrame, steady: pd.DataFrame) -> pd.DataFrame:
+    """Per mean speed: turbulent over steady, mean over seeds +- their standard deviation."""
+    metrics = TURBULENCE_METRICS
     ratios = []
     for speed, grp in turb.groupby("wind_speed_m_s"):
         if speed <= 0:
@@ -453,7 +499,18 @@ def present_turbulence(res: pd.DataFrame, out, args, t0: float) -> int:
             row[f"{m}_avg_ratio"] = f"{avg.mean():.3f} +- {avg.std(ddof=1) if len(avg) > 1 else 0.0:.3f}"
             row[f"{m}_peak_ratio"] = f"{pk.mean():.3f} +- {pk.std(ddof=1) if len(pk) > 1 else 0.0:.3f}"
         ratios.append(row)
-    ratios = pd.DataFrame(ratios)
+    return pd.DataFrame(ratios)
+
+
+def present_turbulence(res: pd.DataFrame, out, args, t0: float) -> int:
+    """Presenting: the CSV, figures and markdown of ``turbulence`` from the swept results ``res``."""
+    res.to_csv(out / "turbulence.csv", index=False)
+    turb = res[res.turbulence_intensity.notna()]
+    steady = res[res.turbulence_intensity.isna()].set_index("wind_speed_m_s")
+    summary = _turbulence_summary(turb, steady)
+    summary.to_csv(out / "turbulence_summary.csv", index=False)
+    _turbulence_figure(summary, out / "turbulence.png")
+    ratios = _turbulence_ratios(turb, steady)
     last_speed = float(turb.wind_speed_m_s.max())
     grp = turb[turb.wind_speed_m_s == last_speed]
     r_in = grp.error_in_fp_m_avg / steady.loc[last_speed, "error_in_fp_m_avg"]

@@ -318,6 +318,17 @@ def present(res: pd.DataFrame, table: pd.DataFrame, out, args, t0: float) -> int
     fat = fatigue(res)
     fat.to_csv(out / "wind_statistics_fatigue.csv", index=False)
     _figure(table, out)
+    md = [
+        *_comparison_lines(res, table, args),
+        *_exceedance_fatigue_throughput_lines(exc, fat, tp),
+        f"Run time: {time.perf_counter() - t0:.1f} s.",
+        "",
+    ]
+    return finish_study(out, "wind_statistics.md", md, args)
+
+
+def _comparison_lines(res: pd.DataFrame, table: pd.DataFrame, args) -> list[str]:
+    """The head of the report: what ran, the criteria, the verdicts' counts and the comparison table."""
     counts = {v: int((table[f"{k}_verdict"] == v).sum()) for k in ("rms",) for v in ("agrees", "differs", "undecided")}
     max_counts = {v: int((table.max_verdict == v).sum()) for v in ("agrees", "differs", "undecided")}
     shown = table[
@@ -339,7 +350,7 @@ def present(res: pd.DataFrame, table: pd.DataFrame, out, args, t0: float) -> int
         ]
     ]
     seeds = sorted(set(table.seeds)) if len(table) else []
-    md = [
+    return [
         "# Wind statistics: Monte Carlo against the frequency-domain response",
         "",
         f"Regenerate: `{study_command('monte_carlo', args, _given_options(args))}`"
@@ -364,6 +375,11 @@ def present(res: pd.DataFrame, table: pd.DataFrame, out, args, t0: float) -> int
         "",
         "![spectral against Monte Carlo](wind_statistics.png)",
         "",
+    ]
+
+
+def _exceedance_fatigue_throughput_lines(exc: pd.DataFrame, fat: pd.DataFrame, tp: dict) -> list[str]:
+    return [
         f"## Time beyond {1e3 * EXCEEDANCE_LIMIT_M:g} mm",
         "",
         "The fraction of the run's samples with |error| above the limit (the error from the zero-wind equilibrium, "
@@ -391,10 +407,7 @@ def present(res: pd.DataFrame, table: pd.DataFrame, out, args, t0: float) -> int
         f"{tp['simulated_s_per_wall_s_per_worker']:.4g} simulated seconds per wall second per worker (each case's "
         f"own wall time, its graph and equilibria included); a worker's peak memory {tp['worker_peak_rss_mb']:.4g} MB.",
         "",
-        f"Run time: {time.perf_counter() - t0:.1f} s.",
-        "",
     ]
-    return finish_study(out, "wind_statistics.md", md, args)
 
 
 def _given_options(args) -> str:
