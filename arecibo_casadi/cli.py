@@ -119,6 +119,19 @@ def add_config_arguments(parser: argparse.ArgumentParser, *, wind: bool = True) 
         choices=["thesis", "material", "literal"],
         help="element dashpot: thesis (errata 3), material (converges with --elements), literal (eq. 3.11 as printed)",
     )
+    _network_arguments(parser)
+    _pointing_arguments(parser)
+    if wind:
+        g.add_argument("--wind-speed", type=float, default=0.0, metavar="M_S", help="steady wind speed, m/s")
+        g.add_argument(
+            "--wind-direction",
+            type=float,
+            metavar="DEG",
+            help="direction the wind blows toward, degrees from +X (T1); 0 when left out",
+        )
+
+
+def _network_arguments(parser: argparse.ArgumentParser) -> None:
     n = parser.add_argument_group(
         "cable network (docs/model.md N26-N29)", "A flag left out keeps the preset's (or the --config file's) value."
     )
@@ -142,6 +155,9 @@ def add_config_arguments(parser: argparse.ArgumentParser, *, wind: bool = True) 
         metavar="TOWER:KIND:COUNT",
         help="take out cables, e.g. T3:aux:1 (repeatable; KIND main, aux or tiedown)",
     )
+
+
+def _pointing_arguments(parser: argparse.ArgumentParser) -> None:
     o = parser.add_argument_group(
         "pointing (docs/model.md N40)", "Where the dome points; its mass and the arm's are instruments.* fields."
     )
@@ -159,14 +175,6 @@ def add_config_arguments(parser: argparse.ArgumentParser, *, wind: bool = True) 
         metavar="DEG",
         help="the carriage house's zenith angle on its half (0; 0..20)",
     )
-    if wind:
-        g.add_argument("--wind-speed", type=float, default=0.0, metavar="M_S", help="steady wind speed, m/s")
-        g.add_argument(
-            "--wind-direction",
-            type=float,
-            metavar="DEG",
-            help="direction the wind blows toward, degrees from +X (T1); 0 when left out",
-        )
 
 
 def _base_config(args) -> AreciboConfig:
@@ -868,38 +876,41 @@ def cmd_failure(args) -> int:
     if args.json:
         emit_json(summary)
     else:
-        print(f"{config.name}: {run.message} (config {summary['provenance']['config_hash']})")
-        for e in run.events:
-            why = "" if e["utilisation"] is None else f" at utilisation {e['utilisation']:.3f}"
-            verb = "slips out of its socket" if e["cause"] == "socket slip" else f"breaks ({e['cause']}{why})"
-            print(f"  t = {e['time_s']:8.3f} s  {e['cable']} {verb}")
-        print(
-            f"platform drop peak {summary['platform_drop_peak_m']:.4g} m, tilt peak {summary['tilt_peak_rad']:.4g} rad"
-        )
-        print()
-        print(
-            f"  {'cable':<10} {'left':>4} {'before [N]':>12} {'peak [N]':>12} {'after [N]':>12} {'util peak':>9} "
-            f"{'at [s]':>8} {'amplif.':>8}"
-        )
-        for _, g in run.groups.iterrows():
-            print(
-                f"  {g.cable:<10} {g.count_left:>4} {g.static_before_n:>12.5e} "
-                f"{g.tension_per_real_cable_peak_n:>12.5e} {g.static_after_n:>12.5e} {g.utilisation_peak:>9.4f} "
-                f"{g.utilisation_peak_time_s:>8.2f} {g.dynamic_amplification:>8.3f}"
-            )
-        shown = set(run.groups.cable) if len(run.groups) else set()
-        from arecibo_casadi.model.loads import group_index
-
-        for g in group_index(config):
-            if g["kind"] != "tiedown" and g["cable"] not in shown:
-                print(f"  {g['cable']:<10} {0:>4}  (no cable left: every one of its {g['count']} broke)")
-        print(
-            "forces per real cable at the tower top; before/after: the static equilibria before the first break and "
-            "after the last; amplif.: (extreme after the first break - before) / (after - before), the dynamic "
-            "amplification of the static change (nan where the static force does not change)"
-        )
+        _print_failure_run(config, run, summary)
         print_warnings(summary["warnings"])
     return EXIT_OUTPUT_FALLBACK if fallback else 0
+
+
+def _print_failure_run(config, run, summary: dict) -> None:
+    """The failure run's text report: its events, the platform's drop and tilt, the cable groups' forces."""
+    print(f"{config.name}: {run.message} (config {summary['provenance']['config_hash']})")
+    for e in run.events:
+        why = "" if e["utilisation"] is None else f" at utilisation {e['utilisation']:.3f}"
+        verb = "slips out of its socket" if e["cause"] == "socket slip" else f"breaks ({e['cause']}{why})"
+        print(f"  t = {e['time_s']:8.3f} s  {e['cable']} {verb}")
+    print(f"platform drop peak {summary['platform_drop_peak_m']:.4g} m, tilt peak {summary['tilt_peak_rad']:.4g} rad")
+    print()
+    print(
+        f"  {'cable':<10} {'left':>4} {'before [N]':>12} {'peak [N]':>12} {'after [N]':>12} {'util peak':>9} "
+        f"{'at [s]':>8} {'amplif.':>8}"
+    )
+    for _, g in run.groups.iterrows():
+        print(
+            f"  {g.cable:<10} {g.count_left:>4} {g.static_before_n:>12.5e} "
+            f"{g.tension_per_real_cable_peak_n:>12.5e} {g.static_after_n:>12.5e} {g.utilisation_peak:>9.4f} "
+            f"{g.utilisation_peak_time_s:>8.2f} {g.dynamic_amplification:>8.3f}"
+        )
+    shown = set(run.groups.cable) if len(run.groups) else set()
+    from arecibo_casadi.model.loads import group_index
+
+    for g in group_index(config):
+        if g["kind"] != "tiedown" and g["cable"] not in shown:
+            print(f"  {g['cable']:<10} {0:>4}  (no cable left: every one of its {g['count']} broke)")
+    print(
+        "forces per real cable at the tower top; before/after: the static equilibria before the first break and "
+        "after the last; amplif.: (extreme after the first break - before) / (after - before), the dynamic "
+        "amplification of the static change (nan where the static force does not change)"
+    )
 
 
 def cmd_simulate(args) -> int:

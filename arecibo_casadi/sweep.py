@@ -298,16 +298,58 @@ def _given(row: dict, column: str) -> bool:
     return value is not None and not (isinstance(value, float) and math.isnan(value))
 
 
+def _gusts(spec: dict):
+    """The case's :class:`~arecibo_casadi.model.wind.Turbulence` (its intensity given)."""
+    from arecibo_casadi.model.wind import Turbulence
+
+    return Turbulence(
+        intensity=float(spec["turbulence_intensity"]),
+        length_scale_m=float(spec["length_scale_m"]),
+        seed=int(spec["seed"]),
+        spectrum=spec["spectrum"],
+        n_harmonics=int(spec["n_harmonics"]),
+        max_frequency_hz=float(spec["max_frequency_hz"]),
+        synthesis=str(spec["gust_synthesis"]),
+    )
+
+
 def _check_run(spec: dict, row: dict | None = None) -> None:
     """The run columns a case's simulation would refuse, or in which a value would do nothing, refused before any
     case runs (the same rules as the command line's flags), and a case above the size limits
     (:mod:`~arecibo_casadi.simulate.budget`)."""
-    from arecibo_casadi.model.wind import SteadyWind, Turbulence
     from arecibo_casadi.simulate import budget
     from arecibo_casadi.simulate.integrators import SolverOptions, get_backend
     from arecibo_casadi.simulate.run import output_steps
 
     row = row if row is not None else {}
+    _check_run_values(spec, row)
+    gusts = _check_wind(spec, row)
+    backend = get_backend(str(spec["integrator"]))
+    if not spec["dynamic"]:
+        return
+    output_steps(float(spec["duration_s"]), float(spec["output_step_s"]))
+    if spec["jit"]:
+        backend.check_options(SolverOptions(jit=True), float(spec["output_step_s"]))
+    turbulent = gusts is not None
+    estimate = budget.simulation(
+        _config(spec),
+        float(spec["duration_s"]),
+        float(spec["output_step_s"]),
+        backend.name,
+        turbulent,
+        n_harmonics=(0 if gusts.synthesis == "series" else gusts.n_harmonics) if turbulent else 0,
+    )
+    over = estimate.over()
+    if over:
+        raise ConfigError(
+            "duration_s",
+            spec["duration_s"],
+            f"a case within the size limits ({estimate.describe()}: {'; '.join(over)})",
+        )
+
+
+def _check_run_values(spec: dict, row: dict) -> None:
+    """Each run column's type and range, and the wind run's columns left out of a static case."""
     for col in NUMBER_COLUMNS:
         value = spec[col]
         if value is None:
@@ -335,14 +377,19 @@ def _check_run(spec: dict, row: dict | None = None) -> None:
     for col in ("start", "outputs", "exceedance_limit_m", "statistics_from_s", "fatigue_curve"):
         if _given(row, col) and not spec["dynamic"]:
             raise ConfigError(col, row[col], "left out of a static case (it is the wind run's)")
+
+
+def _check_wind(spec: dict, row: dict):
+    """The wind columns checked together; the case's gusts resolved for its duration, or None without any."""
+    from arecibo_casadi.model.wind import SteadyWind
+
     if spec["start"] == "mean_wind" and not float(spec["wind_speed_m_s"]) > 0:
         raise ConfigError("start", spec["start"], "'rest' at 0 m/s (there is no mean wind to start in)")
     speed = float(spec["wind_speed_m_s"])
     SteadyWind(speed_m_s=speed, direction_deg=float(spec["wind_direction_deg"]))  # its own range checks
     if speed == 0 and _given(row, "wind_direction_deg") and float(spec["wind_direction_deg"]) != 0:
         raise ConfigError("wind_direction_deg", spec["wind_direction_deg"], "left out at 0 m/s (there is no wind)")
-    turbulent = spec["turbulence_intensity"] is not None
-    if turbulent:
+    if spec["turbulence_intensity"] is not None:
         if speed == 0:
             raise ConfigError(
                 "turbulence_intensity", spec["turbulence_intensity"], "left out at 0 m/s (it is sigma_u / mean speed)"
@@ -352,41 +399,11 @@ def _check_run(spec: dict, row: dict | None = None) -> None:
         for col in ("seed", "n_harmonics"):
             if not float(spec[col]).is_integer():
                 raise ConfigError(col, spec[col], "a whole number")
-        gusts = Turbulence(
-            intensity=float(spec["turbulence_intensity"]),
-            length_scale_m=float(spec["length_scale_m"]),
-            seed=int(spec["seed"]),
-            spectrum=spec["spectrum"],
-            n_harmonics=int(spec["n_harmonics"]),
-            max_frequency_hz=float(spec["max_frequency_hz"]),
-            synthesis=str(spec["gust_synthesis"]),
-        ).resolved(float(spec["duration_s"]))
-    else:
-        for col in TURBULENCE_COLUMNS:
-            if _given(row, col):
-                raise ConfigError(col, row[col], "given with turbulence_intensity only (it shapes the gusts)")
-    backend = get_backend(str(spec["integrator"]))
-    if not spec["dynamic"]:
-        return
-    output_steps(float(spec["duration_s"]), float(spec["output_step_s"]))
-    if spec["jit"]:
-        backend.check_options(SolverOptions(jit=True), float(spec["output_step_s"]))
-    config = _config(spec)
-    estimate = budget.simulation(
-        config,
-        float(spec["duration_s"]),
-        float(spec["output_step_s"]),
-        backend.name,
-        turbulent,
-        n_harmonics=(0 if gusts.synthesis == "series" else gusts.n_harmonics) if turbulent else 0,
-    )
-    over = estimate.over()
-    if over:
-        raise ConfigError(
-            "duration_s",
-            spec["duration_s"],
-            f"a case within the size limits ({estimate.describe()}: {'; '.join(over)})",
-        )
+        return _gusts(spec).resolved(float(spec["duration_s"]))
+    for col in TURBULENCE_COLUMNS:
+        if _given(row, col):
+            raise ConfigError(col, row[col], "given with turbulence_intensity only (it shapes the gusts)")
+    return None
 
 
 def preset_where_missing(cases: pd.DataFrame) -> pd.DataFrame:
@@ -449,6 +466,72 @@ def _load_stored(path: Path) -> dict | None:
         return None
 
 
+def _static_results(static, eq0, share: float) -> dict:
+    """The columns of a case's steady-wind equilibrium (``static``) against the zero-wind one (``eq0``)."""
+    return {
+        "static_cm_z_m": float(static.cm_position_m[2]),
+        "static_error_in_fp_m": static.error_in_fp_m,
+        "static_error_out_fp_m": static.error_out_fp_m,
+        "static_tilt_rad": static.tilt_rad,
+        "static_max_tension_per_cable_n": static.max_tension_per_cable_n,
+        "static_tension_per_cable_t1_n": float(static.tension_per_cable_n[0]),
+        "static_max_utilisation": static.max_utilisation["utilisation"],
+        "static_max_utilisation_cable": static.max_utilisation["cable"],
+        "static_depth_m": static.depth_below_tower_tops_m,
+        **{
+            f"static_tower_deflection_t{c + 1}_m": float(
+                static.tower_top_deflection_m[c] - eq0.tower_top_deflection_m[c]
+            )
+            for c in range(3)
+        },
+        "tension_share_per_cable": share,
+        "k_eff_n_per_m": float(np.mean(eq0.k_eff_per_tower_n_per_m)),
+    }
+
+
+def _dynamic_results(spec: dict, cfg, wind, static, eq0) -> dict:
+    """The columns of a case's wind run: its indicators (after ``statistics_from_s``), signed extremes, fatigue
+    rates, time beyond the exceedance limit and solver counters."""
+    from arecibo_casadi.model.wind import Ramp, WindField
+    from arecibo_casadi.simulate import simulate
+
+    out: dict = {}
+    turb = _gusts(spec) if spec["turbulence_intensity"] is not None else None
+    in_mean = spec["start"] == "mean_wind"
+    ramp = Ramp() if wind.speed_m_s > 0 and not in_mean else None
+    field = WindField(mean=wind, ramp=ramp, turbulence=turb)
+    sim = simulate(
+        cfg,
+        field,
+        spec["duration_s"],
+        integrator=spec["integrator"],
+        jit=bool(spec["jit"]),
+        output_step_s=spec["output_step_s"],
+        reference=eq0,
+        x0=static.state if in_mean else None,
+    )
+    later = float(spec["statistics_from_s"])
+    samples = sim.frame[sim.frame.time_s > later]
+    every = spec["outputs"] == "all"
+    indicators = sim.indicator_values if later == 0.0 else _indicators_after(sim, later)
+    for metric in tuple(sim.indicators.index) if every else RESULT_METRICS:
+        for ind in ("avg", "rms", "peak"):
+            out[f"{metric}_{ind}"] = float(indicators[metric][ind])
+        # the signed maximum: the thesis's "peak" of a tower deflection (positive toward the centre)
+        out[f"{metric}_max"] = float(samples[metric].max())
+        if every:
+            out[f"{metric}_min"] = float(samples[metric].min())
+    if spec["fatigue_curve"] is not None:
+        out.update(_fatigue_rates(cfg, samples, str(spec["fatigue_curve"])))
+    if spec["exceedance_limit_m"] is not None:
+        for metric in EXCEEDANCE_METRICS:
+            beyond = np.abs(samples[metric].to_numpy()) > float(spec["exceedance_limit_m"])
+            out[f"{metric}_exceedance"] = float(np.mean(beyond))
+    for k in ("n_steps", "n_rhs_evals", "wall_time_s", "build_time_s"):
+        out[f"solver_{k}"] = sim.stats[k]
+    return out
+
+
 def run_case(row: dict) -> dict:
     """Run one case (see the module docstring); never raises: a failure is reported in ``error``."""
     t0 = time.perf_counter()
@@ -457,79 +540,16 @@ def run_case(row: dict) -> dict:
     try:
         from arecibo_casadi.equilibrium import solve_equilibrium
         from arecibo_casadi.model.loads import chain_shares
-        from arecibo_casadi.model.wind import Ramp, SteadyWind, Turbulence, WindField
-        from arecibo_casadi.simulate import simulate
+        from arecibo_casadi.model.wind import SteadyWind
 
         cfg = _config(spec)
         share = float(chain_shares(cfg)[0][0])
         eq0 = solve_equilibrium(cfg)
         wind = SteadyWind(speed_m_s=spec["wind_speed_m_s"], direction_deg=spec["wind_direction_deg"])
         static = solve_equilibrium(cfg, wind, reference=eq0) if wind.speed_m_s > 0 else eq0
-        out.update(
-            {
-                "static_cm_z_m": float(static.cm_position_m[2]),
-                "static_error_in_fp_m": static.error_in_fp_m,
-                "static_error_out_fp_m": static.error_out_fp_m,
-                "static_tilt_rad": static.tilt_rad,
-                "static_max_tension_per_cable_n": static.max_tension_per_cable_n,
-                "static_tension_per_cable_t1_n": float(static.tension_per_cable_n[0]),
-                "static_max_utilisation": static.max_utilisation["utilisation"],
-                "static_max_utilisation_cable": static.max_utilisation["cable"],
-                "static_depth_m": static.depth_below_tower_tops_m,
-                **{
-                    f"static_tower_deflection_t{c + 1}_m": float(
-                        static.tower_top_deflection_m[c] - eq0.tower_top_deflection_m[c]
-                    )
-                    for c in range(3)
-                },
-                "tension_share_per_cable": share,
-                "k_eff_n_per_m": float(np.mean(eq0.k_eff_per_tower_n_per_m)),
-            }
-        )
+        out.update(_static_results(static, eq0, share))
         if spec["dynamic"]:
-            turb = None
-            if spec["turbulence_intensity"] is not None:
-                turb = Turbulence(
-                    intensity=spec["turbulence_intensity"],
-                    length_scale_m=spec["length_scale_m"],
-                    seed=int(spec["seed"]),
-                    spectrum=spec["spectrum"],
-                    n_harmonics=int(spec["n_harmonics"]),
-                    max_frequency_hz=float(spec["max_frequency_hz"]),
-                    synthesis=str(spec["gust_synthesis"]),
-                )
-            in_mean = spec["start"] == "mean_wind"
-            ramp = Ramp() if wind.speed_m_s > 0 and not in_mean else None
-            field = WindField(mean=wind, ramp=ramp, turbulence=turb)
-            sim = simulate(
-                cfg,
-                field,
-                spec["duration_s"],
-                integrator=spec["integrator"],
-                jit=bool(spec["jit"]),
-                output_step_s=spec["output_step_s"],
-                reference=eq0,
-                x0=static.state if in_mean else None,
-            )
-            later = float(spec["statistics_from_s"])
-            samples = sim.frame[sim.frame.time_s > later]
-            every = spec["outputs"] == "all"
-            indicators = sim.indicator_values if later == 0.0 else _indicators_after(sim, later)
-            for metric in tuple(sim.indicators.index) if every else RESULT_METRICS:
-                for ind in ("avg", "rms", "peak"):
-                    out[f"{metric}_{ind}"] = float(indicators[metric][ind])
-                # the signed maximum: the thesis's "peak" of a tower deflection (positive toward the centre)
-                out[f"{metric}_max"] = float(samples[metric].max())
-                if every:
-                    out[f"{metric}_min"] = float(samples[metric].min())
-            if spec["fatigue_curve"] is not None:
-                out.update(_fatigue_rates(cfg, samples, str(spec["fatigue_curve"])))
-            if spec["exceedance_limit_m"] is not None:
-                for metric in EXCEEDANCE_METRICS:
-                    beyond = np.abs(samples[metric].to_numpy()) > float(spec["exceedance_limit_m"])
-                    out[f"{metric}_exceedance"] = float(np.mean(beyond))
-            for k in ("n_steps", "n_rhs_evals", "wall_time_s", "build_time_s"):
-                out[f"solver_{k}"] = sim.stats[k]
+            out.update(_dynamic_results(spec, cfg, wind, static, eq0))
     except Exception as exc:  # recorded, not raised: one bad case must not stop a sweep
         out["error"] = f"{type(exc).__name__}: {exc}"
         out["traceback"] = traceback.format_exc(limit=3)
@@ -574,6 +594,65 @@ def _store(cache: Path, key: str, spec: dict, result: dict) -> None:
     tmp.replace(cache / f"{key}.json")  # atomic: a killed sweep never leaves half a file
 
 
+def _check_sweep_options(cases, workers, scheduler, scheduler_timeout_s) -> float:
+    """ConfigError for a bad option of :func:`run_sweep`; the scheduler timeout to use (s)."""
+    if not isinstance(cases, pd.DataFrame) or cases.empty:
+        raise ConfigError("cases", type(cases).__name__, "a non-empty pandas DataFrame, one row per case")
+    if workers is not None and not (isinstance(workers, int) and not isinstance(workers, bool) and workers >= 1):
+        raise ConfigError("workers", workers, "an integer >= 1")
+    if scheduler is None and scheduler_timeout_s is not None:
+        raise ConfigError(
+            "scheduler-timeout", scheduler_timeout_s, "given with a scheduler only (it is the wait for --scheduler)"
+        )
+    if scheduler is not None and workers is not None:
+        raise ConfigError("workers", workers, "left out with a scheduler (the cluster's workers run the cases)")
+    if scheduler_timeout_s is None:
+        scheduler_timeout_s = DEFAULT_SCHEDULER_TIMEOUT_S
+    if not (isinstance(scheduler_timeout_s, (int, float)) and 0 < scheduler_timeout_s <= 3600):
+        raise ConfigError("scheduler_timeout_s", scheduler_timeout_s, "a number of seconds in (0, 3600]")
+    if scheduler is not None:
+        _check_scheduler_address(scheduler)
+    return scheduler_timeout_s
+
+
+def _stored_results(cache: Path, keys: list[str]) -> tuple[dict[int, dict], list[int]]:
+    """(the stored results by case index, the indices of the cases still to run)."""
+    results: dict[int, dict] = {}
+    todo = []
+    for i, key in enumerate(keys):
+        path = cache / f"{key}.json"
+        stored = _load_stored(path) if path.exists() else None
+        if stored is not None:
+            results[i] = dict(stored, cached=True)
+        else:
+            todo.append(i)
+
+    return results, todo
+
+
+def _client(scheduler: str | None, scheduler_timeout_s: float, description: str, todo: list):
+    """The Dask client of ``scheduler`` when there are cases to run (ConfigError when it does not answer), or None."""
+    client = None
+    if scheduler is not None and not todo:
+        import sys
+
+        print(f"{description}: every case was in the store; the scheduler {scheduler} was not used", file=sys.stderr)
+    if scheduler is not None and todo:
+        from dask.distributed import Client
+
+        try:
+            client = Client(scheduler, timeout=f"{scheduler_timeout_s}s")
+        except (OSError, TimeoutError) as exc:
+            raise ConfigError(
+                "scheduler",
+                scheduler,
+                f"a reachable Dask scheduler (none answered within {scheduler_timeout_s:g} s: {type(exc).__name__}; "
+                "start one with `dask scheduler` and `dask worker ADDRESS`)",
+            ) from None
+
+    return client
+
+
 def run_sweep(
     cases: pd.DataFrame,
     *,
@@ -593,22 +672,7 @@ def run_sweep(
     were reused, and ``attrs["n_failed"]`` counts the failed cases. Ctrl-C raises
     :class:`SweepInterrupted` once the pending cases are cancelled.
     """
-    if not isinstance(cases, pd.DataFrame) or cases.empty:
-        raise ConfigError("cases", type(cases).__name__, "a non-empty pandas DataFrame, one row per case")
-    if workers is not None and not (isinstance(workers, int) and not isinstance(workers, bool) and workers >= 1):
-        raise ConfigError("workers", workers, "an integer >= 1")
-    if scheduler is None and scheduler_timeout_s is not None:
-        raise ConfigError(
-            "scheduler-timeout", scheduler_timeout_s, "given with a scheduler only (it is the wait for --scheduler)"
-        )
-    if scheduler is not None and workers is not None:
-        raise ConfigError("workers", workers, "left out with a scheduler (the cluster's workers run the cases)")
-    if scheduler_timeout_s is None:
-        scheduler_timeout_s = DEFAULT_SCHEDULER_TIMEOUT_S
-    if not (isinstance(scheduler_timeout_s, (int, float)) and 0 < scheduler_timeout_s <= 3600):
-        raise ConfigError("scheduler_timeout_s", scheduler_timeout_s, "a number of seconds in (0, 3600]")
-    if scheduler is not None:
-        _check_scheduler_address(scheduler)
+    scheduler_timeout_s = _check_sweep_options(cases, workers, scheduler, scheduler_timeout_s)
     validate_cases(cases)
     cache = Path(cache_dir) if cache_dir is not None else default_cache_dir()
     from arecibo_casadi.report.folders import ensure_writable_dir
@@ -618,34 +682,8 @@ def run_sweep(
     rows = cases.to_dict(orient="records")
     specs = [case_spec(r) for r in rows]
     keys = [case_key(s) for s in specs]
-    results: dict[int, dict] = {}
-    todo = []
-    for i, key in enumerate(keys):
-        path = cache / f"{key}.json"
-        stored = _load_stored(path) if path.exists() else None
-        if stored is not None:
-            results[i] = dict(stored, cached=True)
-        else:
-            todo.append(i)
-
-    client = None
-    if scheduler is not None and not todo:
-        import sys
-
-        print(f"{description}: every case was in the store; the scheduler {scheduler} was not used", file=sys.stderr)
-    if scheduler is not None and todo:
-        from dask.distributed import Client
-
-        try:
-            client = Client(scheduler, timeout=f"{scheduler_timeout_s}s")
-        except (OSError, TimeoutError) as exc:
-            raise ConfigError(
-                "scheduler",
-                scheduler,
-                f"a reachable Dask scheduler (none answered within {scheduler_timeout_s:g} s: {type(exc).__name__}; "
-                "start one with `dask scheduler` and `dask worker ADDRESS`)",
-            ) from None
-
+    results, todo = _stored_results(cache, keys)
+    client = _client(scheduler, scheduler_timeout_s, description, todo)
     bar = None
     if progress and todo:
         from tqdm import tqdm

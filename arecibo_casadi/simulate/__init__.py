@@ -37,6 +37,69 @@ from arecibo_casadi.simulate.run import (
 )
 
 
+def _reference(config: AreciboConfig, reference: Equilibrium | None) -> Equilibrium:
+    """The zero-wind equilibrium of ``config`` that defines the focal plane (ConfigError for one of another)."""
+    if reference is None:
+        return solve_equilibrium(config)
+    if reference.config != config:
+        raise ConfigError("reference", reference.config.name, "an equilibrium of the configuration being run")
+    return reference
+
+
+def _operation(config, reference, p, ramped, operation, x_start):
+    """(the run's operation inputs or None, its start state): ``operation`` is (track, temperature_ramp, controller,
+    jacks); jacks set before the run start it from that static state."""
+    if not ramped:
+        return None, x_start
+    from arecibo_casadi.control.inputs import operation_inputs
+    from arecibo_casadi.equilibrium import static_state
+
+    inputs = operation_inputs(config, reference, p, ramped, *operation)
+    if np.any(inputs.strokes_at(0.0)):
+        q = static_state(config, inputs.parameters_at(0.0), reference.q)
+        x_start = np.concatenate([q, np.zeros_like(q)])
+    return inputs, x_start
+
+
+def _simulation(
+    config,
+    wind_field,
+    integrator,
+    options,
+    duration_s,
+    output_step_s,
+    times,
+    states,
+    loop,
+    p,
+    inputs,
+    reference,
+    structure,
+    wall,
+) -> Simulation:
+    """The :class:`Simulation` of a finished run: its time series, indicators and statistics."""
+    p_run = loop.parameters_at(times, p) if inputs is not None else p
+    data = time_series_columns(structure, times, states, wind_field.velocity(times), p_run, reference)
+    extras = {} if inputs is None else {"decisions": inputs.log, "operation": inputs.describe()}
+    if inputs is not None:
+        data.update(inputs.columns(times, p_run))
+    return Simulation(
+        config=config,
+        wind=wind_field,
+        integrator=integrator,
+        options=options,
+        duration_s=float(duration_s),
+        output_step_s=float(output_step_s),
+        times_s=times,
+        states=states,
+        data=data,
+        indicator_values=indicator_values(data),
+        stats=loop.solver_stats(wall, duration_s),
+        reference=reference,
+        extras=extras,
+    )
+
+
 def simulate(
     config: AreciboConfig,
     wind: SteadyWind | WindField = CALM,
@@ -95,10 +158,7 @@ def simulate(
     config = _operation_checks(config, track, temperature_ramp, controller, jacks, x0, reference)
 
     set_phase("building the graph")
-    if reference is None:
-        reference = solve_equilibrium(config)
-    elif reference.config != config:
-        raise ConfigError("reference", reference.config.name, "an equilibrium of the configuration being run")
+    reference = _reference(config, reference)
     x_start = reference.state if x0 is None else x0
     structure = structure_of(config)
     chunk_outputs = int(round(chunk_s / output_step_s))
@@ -112,15 +172,7 @@ def simulate(
     problem = build_problem(ProblemShape(structure, wind_field.n_harmonics, n_window=n_window, ramped=ramped))
     # the parameters the reference holds at: the 'height' jacks keep the tension it solved (they act slowly)
     p = run_parameters(reference, extra_damping_per_s)
-    inputs = None
-    if ramped:
-        from arecibo_casadi.control.inputs import operation_inputs
-        from arecibo_casadi.equilibrium import static_state
-
-        inputs = operation_inputs(config, reference, p, ramped, track, temperature_ramp, controller, jacks)
-        if np.any(inputs.strokes_at(0.0)):  # the jacks set before the run: it starts from that static state
-            q = static_state(config, inputs.parameters_at(0.0), reference.q)
-            x_start = np.concatenate([q, np.zeros_like(q)])
+    inputs, x_start = _operation(config, reference, p, ramped, (track, temperature_ramp, controller, jacks), x_start)
     P = problem.parameters(x_start, 0.0, wind_field.parameters(0.0, n_window), p)
     loop = RunLoop(problem, backend, options, P, f"{integrator} run", wind=wind_field, inputs=inputs)
     loop.prepare(n_out, output_step_s, chunk_outputs)  # built before the clock starts: build time is counted apart
@@ -133,25 +185,21 @@ def simulate(
     set_phase(f"post-processing (the {duration_s:g} s run was complete)")
     times = output_step_s * np.arange(n_out + 1)
     states = Z + x_start[:, None]
-    p_run = loop.parameters_at(times, p) if inputs is not None else p
-    data = time_series_columns(structure, times, states, wind_field.velocity(times), p_run, reference)
-    extras = {} if inputs is None else {"decisions": inputs.log, "operation": inputs.describe()}
-    if inputs is not None:
-        data.update(inputs.columns(times, p_run))
-    return Simulation(
-        config=config,
-        wind=wind_field,
-        integrator=integrator,
-        options=options,
-        duration_s=float(duration_s),
-        output_step_s=float(output_step_s),
-        times_s=times,
-        states=states,
-        data=data,
-        indicator_values=indicator_values(data),
-        stats=loop.solver_stats(wall, duration_s),
-        reference=reference,
-        extras=extras,
+    return _simulation(
+        config,
+        wind_field,
+        integrator,
+        options,
+        duration_s,
+        output_step_s,
+        times,
+        states,
+        loop,
+        p,
+        inputs,
+        reference,
+        structure,
+        wall,
     )
 
 

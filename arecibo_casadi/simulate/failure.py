@@ -285,6 +285,41 @@ def _removal_config(config: AreciboConfig, broken: list[tuple], slips=()) -> Are
 JACK_MODES = ("locked", "configured")
 
 
+def _failure_wind(wind, duration_s: float) -> WindField:
+    """The wind of a failure run: from the static equilibrium under the mean wind, so no ramp (the failures are
+    the transient; gusts act from 0); gusts as harmonics (ConfigError for a series)."""
+    given = as_wind_field(wind)
+    field_ = WindField(mean=given.mean, ramp=None, turbulence=given.turbulence)
+    if field_.turbulence is not None:
+        field_ = field_.resolved(duration_s)
+        if field_.is_series:
+            # the steps between events are no chunks of one length: the window of a series has none to cover
+            period = field_.turbulence.period_s
+            raise ConfigError(
+                "turbulence.synthesis",
+                given.turbulence.synthesis,
+                f"'harmonics' in a failure run (their history repeats after {period:g} s: for {duration_s:g} s "
+                f"give at least {math.ceil(duration_s * field_.turbulence.max_frequency_hz):d} harmonics)",
+            )
+    return field_
+
+
+def _check_limits(rupture_s: float, collapse_drop_m: float, output_step_s: float) -> None:
+    if not (math.isfinite(rupture_s) and 0 < rupture_s <= output_step_s * (1 + 1e-12)):
+        raise ConfigError("rupture_s", rupture_s, f"a time in (0, output step = {output_step_s:g} s]")
+    if not (math.isfinite(collapse_drop_m) and collapse_drop_m > 0):
+        raise ConfigError("collapse_drop_m", collapse_drop_m, "a distance > 0 m")
+
+
+def _checked_events(config, slots, breaks, slips, duration_s: float, output_step_s: float) -> list:
+    """The breaks as the network names them (checked with the slips: ConfigError for one that cannot happen)."""
+    if config.network.layout != "as_built":
+        # the record's auxiliary (M4N) in the lumped network is one of its tower's: no side there
+        breaks = [dataclasses.replace(b, side=None) if b.record else b for b in breaks]
+    _check_events(slots, breaks, slips, duration_s, output_step_s)
+    return breaks
+
+
 def simulate_failure(
     config: AreciboConfig,
     wind: SteadyWind | WindField = CALM,
@@ -329,34 +364,15 @@ def simulate_failure(
         config = config.replace(**{"network.tiedowns": "locked"})
 
     # every check before any graph is built
-    given = as_wind_field(wind)
-    # from the static equilibrium under the mean wind: no ramp (the failures are the transient; gusts act from 0)
-    field_ = WindField(mean=given.mean, ramp=None, turbulence=given.turbulence)
+    field_ = _failure_wind(wind, duration_s)
     n_out = output_steps(duration_s, output_step_s)
-    if field_.turbulence is not None:
-        field_ = field_.resolved(duration_s)
-        if field_.is_series:
-            # the steps between events are no chunks of one length: the window of a series has none to cover
-            period = field_.turbulence.period_s
-            raise ConfigError(
-                "turbulence.synthesis",
-                given.turbulence.synthesis,
-                f"'harmonics' in a failure run (their history repeats after {period:g} s: for {duration_s:g} s "
-                f"give at least {math.ceil(duration_s * field_.turbulence.max_frequency_hz):d} harmonics)",
-            )
     backend = get_backend(integrator)
     options = SolverOptions(rtol=rtol, atol=atol, step_s=step_s, max_order=max_order, jit=jit)
     backend.check_options(options, output_step_s)
-    if not (math.isfinite(rupture_s) and 0 < rupture_s <= output_step_s * (1 + 1e-12)):
-        raise ConfigError("rupture_s", rupture_s, f"a time in (0, output step = {output_step_s:g} s]")
-    if not (math.isfinite(collapse_drop_m) and collapse_drop_m > 0):
-        raise ConfigError("collapse_drop_m", collapse_drop_m, "a distance > 0 m")
+    _check_limits(rupture_s, collapse_drop_m, output_step_s)
     thresholds = _thresholds(config, threshold)
     slots = cable_slots(config)
-    if config.network.layout != "as_built":
-        # the record's auxiliary (M4N) in the lumped network is one of its tower's: no side there
-        breaks = [dataclasses.replace(b, side=None) if b.record else b for b in breaks]
-    _check_events(slots, breaks, slips, duration_s, output_step_s)
+    breaks = _checked_events(config, slots, breaks, slips, duration_s, output_step_s)
 
     t_wall = time.perf_counter()
     set_phase("building the graph")
@@ -379,6 +395,26 @@ def simulate_failure(
     frame, after, group_table = run.results(status)
     if status == "survived" and not cascade and len(group_table) and (group_table.utilisation_peak > 1.0).any():
         message += " (the platform stood, with a cable above its breaking strength: without cascade none breaks)"
+    settings = {
+        "integrator": integrator,
+        "rtol": rtol,
+        "atol": atol,
+        "step_s": step_s,
+        "max_order": max_order,
+        "jit": jit,
+        "output_step_s": output_step_s,
+        "duration_s": duration_s,
+        "rupture_s": rupture_s,
+        "collapse_drop_m": collapse_drop_m,
+        "cascade": cascade,
+        "thresholds": {f"T{t + 1}:{k}": v for (t, k), v in thresholds.items()},
+        "breaks": [b.label for b in breaks],
+        "slips": [sl.label for sl in slips],
+        "extra_damping_per_s": extra_damping_per_s,
+        "jacks": jacks,
+        "configured_tiedowns": configured_mode,
+        "wind": asdict(field_),
+    }
     solver = {
         "integrator": integrator,
         "rupture_s": rupture_s,
@@ -387,26 +423,7 @@ def simulate_failure(
         "n_rhs_evals": loop.stats.n_rhs_evals,
         "compiled": loop.solver_stats(wall, duration_s)["compiled"],
         "wall_time_s": wall,
-        "settings": {
-            "integrator": integrator,
-            "rtol": rtol,
-            "atol": atol,
-            "step_s": step_s,
-            "max_order": max_order,
-            "jit": jit,
-            "output_step_s": output_step_s,
-            "duration_s": duration_s,
-            "rupture_s": rupture_s,
-            "collapse_drop_m": collapse_drop_m,
-            "cascade": cascade,
-            "thresholds": {f"T{t + 1}:{k}": v for (t, k), v in thresholds.items()},
-            "breaks": [b.label for b in breaks],
-            "slips": [sl.label for sl in slips],
-            "extra_damping_per_s": extra_damping_per_s,
-            "jacks": jacks,
-            "configured_tiedowns": configured_mode,
-            "wind": asdict(field_),
-        },
+        "settings": settings,
     }
     return FailureRun(
         config, field_, run.times_s, run.states, frame, run.record, status, message, before, after, group_table, solver

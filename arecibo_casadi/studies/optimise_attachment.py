@@ -89,7 +89,19 @@ def compute(quick: bool = False) -> AttachmentResults:
         ]
     )
     best = brute.loc[brute.objective.idxmin()]
+    front = _pareto_front(config, refs, brute, quick)
+    ws = _weighted_sums(config, refs, quick)
+    grads = _derivative_check(config, problem, refs)
+    duration = 10.0 if quick else 70.0
+    checks = _dynamic_validation(config, problem, refs, opt, front, duration)
+    turbulent = compute_turbulent(config, opt.attach_radius_m, quick)
+    return AttachmentResults(
+        config, problem, refs, opt, radii, brute, best, front, ws, grads, checks, duration, t_start, turbulent
+    )
 
+
+def _pareto_front(config, refs, brute: pd.DataFrame, quick: bool) -> pd.DataFrame:
+    """The worst error minimised subject to the worst tilt at most each cap (epsilon constraint)."""
     # Pareto front: minimise the worst error subject to worst tilt <= cap
     lo_tilt = float(brute.tilt_rad.min())
     hi_tilt = float(brute.tilt_rad.max())
@@ -108,16 +120,21 @@ def compute(quick: bool = False) -> AttachmentResults:
                 "solve_time_s": o.solve_time_s,
             }
         )
-    front = pd.DataFrame(front)
+    return pd.DataFrame(front)
 
+
+def _weighted_sums(config, refs, quick: bool) -> pd.DataFrame:
     # weighted sums
     weights = [0.5, 0.7, 0.75, 0.8, 0.9, 1.0, 1.5] if not quick else [0.5, 1.0]
     ws = []
     for w in weights:
         o = optimise_attachment(config, AttachmentProblem(weight_tilt=w), references=refs)
         ws.append({"weight_tilt": w, "attach_radius_m": o.attach_radius_m, "objective": o.objective})
-    ws = pd.DataFrame(ws)
+    return pd.DataFrame(ws)
 
+
+def _derivative_check(config, problem, refs) -> pd.DataFrame:
+    """The implicit-function gradient of the objective against a central difference."""
     # derivative check
     grads = []
     for r in (25.0, 42.0):
@@ -134,10 +151,13 @@ def compute(quick: bool = False) -> AttachmentResults:
                 "relative_gap": abs(ift - fd) / abs(fd),
             }
         )
-    grads = pd.DataFrame(grads)
+    return pd.DataFrame(grads)
 
+
+def _dynamic_validation(config, problem, refs, opt, front: pd.DataFrame, duration: float) -> pd.DataFrame:
+    """Wind runs at the optimum and three front points, in the direction of the worst case, against the steady
+    equilibrium the optimiser used; and the same damped to rest."""
     # dynamic validation: 70 s wind runs at the optimum and front points, direction of the worst case
-    duration = 10.0 if quick else 70.0
     checks = []
     picks = [opt.attach_radius_m] + [float(front.attach_radius_m.iloc[i]) for i in (0, len(front) // 2, len(front) - 1)]
     for r in picks:
@@ -162,12 +182,7 @@ def compute(quick: bool = False) -> AttachmentResults:
                 "damped_late_tilt_rad": float(late.tilt_rad.mean()),
             }
         )
-    checks = pd.DataFrame(checks)
-
-    turbulent = compute_turbulent(config, opt.attach_radius_m, quick)
-    return AttachmentResults(
-        config, problem, refs, opt, radii, brute, best, front, ws, grads, checks, duration, t_start, turbulent
-    )
+    return pd.DataFrame(checks)
 
 
 #: the turbulent case of the comparison: the static problem's 10 m/s along x, intensity 0.1 (von Karman, 150 m)

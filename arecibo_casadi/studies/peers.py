@@ -89,57 +89,41 @@ def compute_moordyn(quick: bool = False) -> dict:
         return _compute_moordyn(quick, steps)
 
 
-def _compute_moordyn(quick: bool, steps) -> dict:
+def _moordyn_decay(label: str, cfg, n: int, modal, dof: str, steps) -> dict:
+    """One platform mode's free decay in MoorDyn, started on our linear mode: its frequency and damping fitted."""
     from arecibo_casadi.peers.moordyn import fit_damped_mode, mode_state, run_moordyn
+
+    k = _platform_mode(modal, dof)
+    f_ours = float(modal.table.frequency_hz[k])
+    zeta_ours = float(modal.table.damping_ratio[k])
+    duration = DECAY_PERIODS / f_ours
+    run = run_moordyn(cfg, mode_state(modal, k, DECAY_AMPLITUDE_M), duration, 1.0 / (f_ours * SAMPLES_PER_PERIOD))
+    i = PLATFORM_DOFS_INDEX[dof]
+    signal = (run["body_position_m"] if i < 3 else run["body_angles_rad"])[:, i % 3]
+    f_md, zeta_md, residual = fit_damped_mode(run["times_s"], signal, f_ours)
+    steps.done(f"{label}, {n} elements: {dof} decay")
+    return {
+        "case": label,
+        "n_elements": n,
+        "mode": dof,
+        "label": modal.table.label[k],
+        "ours_frequency_hz": f_ours,
+        "moordyn_frequency_hz": f_md,
+        "frequency_difference_rel": abs(f_md / f_ours - 1.0),
+        "ours_damping_ratio": zeta_ours,
+        "moordyn_damping_ratio": zeta_md,
+        "damping_difference": abs(zeta_md - zeta_ours),
+        "fit_residual_rel": residual,
+        "moordyn_wall_s": run["wall_time_s"],
+    }
+
+
+def _moordyn_break(quick: bool) -> list[dict]:
+    """A sudden cable loss in MoorDyn and in ours, at each rupture time."""
+    from arecibo_casadi.peers.moordyn import run_moordyn
     from arecibo_casadi.simulate.failure import CableBreak, cable_slots, simulate_failure
 
-    static, modes, breaks = [], [], []
-    for label, preset, changes, elements, quick_elements in MOORDYN_CASES:
-        for n in quick_elements if quick else elements:
-            steps.done(f"{label}, {n} elements")
-            cfg = _config(preset, {**changes, **NO_AIR}).replace(n_elements=n)
-            eq = solve_equilibrium(cfg)
-            run = run_moordyn(cfg, eq.state, STATIC_RUN_S, 0.1)
-            static.append(
-                {
-                    "case": label,
-                    "n_elements": n,
-                    "run_s": STATIC_RUN_S,
-                    "max_node_motion_m": run["max_node_motion_m"],
-                    "max_cm_motion_m": float(np.max(np.abs(run["body_position_m"] - eq.cm_position_m))),
-                    "max_rotation_rad": float(np.max(np.abs(run["body_angles_rad"]))),
-                    "moordyn_wall_s": run["wall_time_s"],
-                }
-            )
-            modal = modal_analysis(cfg, equilibrium=eq)
-            for dof in QUICK_DOFS if quick else PLATFORM_DOFS:
-                k = _platform_mode(modal, dof)
-                f_ours = float(modal.table.frequency_hz[k])
-                zeta_ours = float(modal.table.damping_ratio[k])
-                duration = DECAY_PERIODS / f_ours
-                run = run_moordyn(
-                    cfg, mode_state(modal, k, DECAY_AMPLITUDE_M), duration, 1.0 / (f_ours * SAMPLES_PER_PERIOD)
-                )
-                i = PLATFORM_DOFS_INDEX[dof]
-                signal = (run["body_position_m"] if i < 3 else run["body_angles_rad"])[:, i % 3]
-                f_md, zeta_md, residual = fit_damped_mode(run["times_s"], signal, f_ours)
-                steps.done(f"{label}, {n} elements: {dof} decay")
-                modes.append(
-                    {
-                        "case": label,
-                        "n_elements": n,
-                        "mode": dof,
-                        "label": modal.table.label[k],
-                        "ours_frequency_hz": f_ours,
-                        "moordyn_frequency_hz": f_md,
-                        "frequency_difference_rel": abs(f_md / f_ours - 1.0),
-                        "ours_damping_ratio": zeta_ours,
-                        "moordyn_damping_ratio": zeta_md,
-                        "damping_difference": abs(zeta_md - zeta_ours),
-                        "fit_residual_rel": residual,
-                        "moordyn_wall_s": run["wall_time_s"],
-                    }
-                )
+    breaks = []
     label, preset, changes = BREAK_CASE
     cfg = _config(preset, {**changes, **NO_AIR})
     eq = solve_equilibrium(cfg)
@@ -175,6 +159,34 @@ def _compute_moordyn(quick: bool, steps) -> dict:
                 "moordyn_wall_s": peer["wall_time_s"],
             }
         )
+    return breaks
+
+
+def _compute_moordyn(quick: bool, steps) -> dict:
+    from arecibo_casadi.peers.moordyn import run_moordyn
+
+    static, modes = [], []
+    for label, preset, changes, elements, quick_elements in MOORDYN_CASES:
+        for n in quick_elements if quick else elements:
+            steps.done(f"{label}, {n} elements")
+            cfg = _config(preset, {**changes, **NO_AIR}).replace(n_elements=n)
+            eq = solve_equilibrium(cfg)
+            run = run_moordyn(cfg, eq.state, STATIC_RUN_S, 0.1)
+            static.append(
+                {
+                    "case": label,
+                    "n_elements": n,
+                    "run_s": STATIC_RUN_S,
+                    "max_node_motion_m": run["max_node_motion_m"],
+                    "max_cm_motion_m": float(np.max(np.abs(run["body_position_m"] - eq.cm_position_m))),
+                    "max_rotation_rad": float(np.max(np.abs(run["body_angles_rad"]))),
+                    "moordyn_wall_s": run["wall_time_s"],
+                }
+            )
+            modal = modal_analysis(cfg, equilibrium=eq)
+            for dof in QUICK_DOFS if quick else PLATFORM_DOFS:
+                modes.append(_moordyn_decay(label, cfg, n, modal, dof, steps))
+    breaks = _moordyn_break(quick)
     return {"static": pd.DataFrame(static), "modes": pd.DataFrame(modes), "break": pd.DataFrame(breaks)}
 
 
@@ -203,123 +215,132 @@ def compute(quick: bool = False) -> PeerResults:
         return _compute(quick, t0, elements, cases, steps)
 
 
-def _compute(quick, t0, elements, cases, steps) -> PeerResults:
-    from arecibo_casadi.peers.moorpy import (
-        moorpy_equilibrium,
-        our_end_tensions,
-        platform_stiffness,
-        rigid_body_frequencies_hz,
-    )
+def _convergence_case(label: str, cfg, elements, steps) -> tuple[pd.DataFrame, dict]:
+    """(rows per element count, the Richardson extrapolation) of one case against MoorPy."""
+    from arecibo_casadi.peers.moorpy import moorpy_equilibrium, our_end_tensions
 
-    conv, extra, stiff, freq = [], [], [], []
-    for label, preset, changes in cases:
-        cfg = _config(preset, changes)
-        rows = []
-        reference = None
-        for n in elements:
-            eq = solve_equilibrium(cfg.replace(n_elements=n))
-            peer = moorpy_equilibrium(cfg, n_segments=n, cm_guess_m=float(eq.cm_position_m[2]))
-            steps.done(f"{label}, {n} elements")
-            reference = reference or peer
-            platform_end, top = our_end_tensions(eq)
-            # MoorPy's nodes at the same unstretched positions: tower top first, like ours
-            node_gap = 0.0
-            for j in range(len(top)):
-                ours = np.vstack([eq.node_positions_m[j], eq.attachment_points_m[j]])
-                theirs = peer["nodes_m"][j][::-1][1:]
-                node_gap = max(node_gap, float(np.max(np.linalg.norm(ours - theirs, axis=1))))
-            rows.append(
-                {
-                    "case": label,
-                    "n_elements": n,
-                    "cm_z_m": float(eq.cm_position_m[2]),
-                    "cm_z_minus_moorpy_m": float(eq.cm_position_m[2] - peer["cm_position_m"][2]),
-                    "tower_top_force_minus_moorpy_n": float(np.max(np.abs(top - peer["tension_tower_top_n"]))),
-                    "platform_end_force_minus_moorpy_n": float(
-                        np.max(np.abs(platform_end - peer["tension_platform_end_n"]))
-                    ),
-                    "node_distance_to_moorpy_m": node_gap,
-                    "moorpy_translation_check": peer["translation_check"],
-                    "_top": top,
-                    "_moorpy_top": peer["tension_tower_top_n"],
-                    "_moorpy_cm": peer["cm_position_m"][2],
-                }
-            )
-        frame = pd.DataFrame(rows)
-        for col in ("cm_z_minus_moorpy_m", "tower_top_force_minus_moorpy_n", "node_distance_to_moorpy_m"):
-            e = frame[col].abs().to_numpy()
-            frame[col.replace("_minus_moorpy", "").replace("_to_moorpy", "") + "_order"] = np.concatenate(
-                [[math.nan], np.log2(e[:-1] / e[1:])]
-            )
-        # Richardson: ours extrapolated to infinitely many elements from the two finest, at the observed order
-        fine, finer = rows[-2], rows[-1]
-        p = float(np.log2(abs(fine["cm_z_minus_moorpy_m"]) / abs(finer["cm_z_minus_moorpy_m"])))
-        z_inf = finer["cm_z_m"] + (finer["cm_z_m"] - fine["cm_z_m"]) / (2**p - 1)
-        t_inf = finer["_top"] + (finer["_top"] - fine["_top"]) / (2**p - 1)
-        extra.append(
+    rows = []
+    reference = None
+    for n in elements:
+        eq = solve_equilibrium(cfg.replace(n_elements=n))
+        peer = moorpy_equilibrium(cfg, n_segments=n, cm_guess_m=float(eq.cm_position_m[2]))
+        steps.done(f"{label}, {n} elements")
+        reference = reference or peer
+        platform_end, top = our_end_tensions(eq)
+        # MoorPy's nodes at the same unstretched positions: tower top first, like ours
+        node_gap = 0.0
+        for j in range(len(top)):
+            ours = np.vstack([eq.node_positions_m[j], eq.attachment_points_m[j]])
+            theirs = peer["nodes_m"][j][::-1][1:]
+            node_gap = max(node_gap, float(np.max(np.linalg.norm(ours - theirs, axis=1))))
+        rows.append(
             {
                 "case": label,
-                "from_elements": f"{fine['n_elements']}, {finer['n_elements']}",
-                "observed_order": p,
-                "cm_z_extrapolated_m": z_inf,
-                "cm_z_moorpy_m": finer["_moorpy_cm"],
-                "cm_z_difference_rel": abs(z_inf - finer["_moorpy_cm"]) / finer["_moorpy_cm"],
-                "tower_top_force_difference_rel": float(
-                    np.max(np.abs(t_inf - finer["_moorpy_top"]) / finer["_moorpy_top"])
+                "n_elements": n,
+                "cm_z_m": float(eq.cm_position_m[2]),
+                "cm_z_minus_moorpy_m": float(eq.cm_position_m[2] - peer["cm_position_m"][2]),
+                "tower_top_force_minus_moorpy_n": float(np.max(np.abs(top - peer["tension_tower_top_n"]))),
+                "platform_end_force_minus_moorpy_n": float(
+                    np.max(np.abs(platform_end - peer["tension_platform_end_n"]))
                 ),
+                "node_distance_to_moorpy_m": node_gap,
+                "moorpy_translation_check": peer["translation_check"],
+                "_top": top,
+                "_moorpy_top": peer["tension_tower_top_n"],
+                "_moorpy_cm": peer["cm_position_m"][2],
             }
         )
-        conv.append(frame.drop(columns=["_top", "_moorpy_top", "_moorpy_cm"]))
-        # stiffness and rigid-body frequencies at STIFFNESS_ELEMENTS
-        n = STIFFNESS_ELEMENTS if not quick else 20
-        cfg_n = cfg.replace(n_elements=n)
-        eq = solve_equilibrium(cfg_n)
-        modes = modal_analysis(cfg_n, equilibrium=eq, damped=False)
-        ours_k = platform_stiffness(modes)
-        steps.done(f"{label}: stiffness at {n} elements")
-        peer = moorpy_equilibrium(cfg, n_segments=n, cm_guess_m=float(eq.cm_position_m[2]))
-        theirs_k = peer["stiffness"]
-        scale = np.max(np.abs(np.diag(theirs_k)))
-        for i, dof in enumerate(("surge", "sway", "heave", "roll", "pitch", "yaw")):
-            stiff.append(
-                {
-                    "case": label,
-                    "dof": dof,
-                    "ours_diagonal": ours_k[i, i],
-                    "moorpy_diagonal": theirs_k[i, i],
-                    "difference_rel": abs(ours_k[i, i] / theirs_k[i, i] - 1.0),
-                }
-            )
+    frame = pd.DataFrame(rows)
+    for col in ("cm_z_minus_moorpy_m", "tower_top_force_minus_moorpy_n", "node_distance_to_moorpy_m"):
+        e = frame[col].abs().to_numpy()
+        frame[col.replace("_minus_moorpy", "").replace("_to_moorpy", "") + "_order"] = np.concatenate(
+            [[math.nan], np.log2(e[:-1] / e[1:])]
+        )
+    # Richardson: ours extrapolated to infinitely many elements from the two finest, at the observed order
+    fine, finer = rows[-2], rows[-1]
+    p = float(np.log2(abs(fine["cm_z_minus_moorpy_m"]) / abs(finer["cm_z_minus_moorpy_m"])))
+    z_inf = finer["cm_z_m"] + (finer["cm_z_m"] - fine["cm_z_m"]) / (2**p - 1)
+    t_inf = finer["_top"] + (finer["_top"] - fine["_top"]) / (2**p - 1)
+    extrapolated = {
+        "case": label,
+        "from_elements": f"{fine['n_elements']}, {finer['n_elements']}",
+        "observed_order": p,
+        "cm_z_extrapolated_m": z_inf,
+        "cm_z_moorpy_m": finer["_moorpy_cm"],
+        "cm_z_difference_rel": abs(z_inf - finer["_moorpy_cm"]) / finer["_moorpy_cm"],
+        "tower_top_force_difference_rel": float(np.max(np.abs(t_inf - finer["_moorpy_top"]) / finer["_moorpy_top"])),
+    }
+    return frame.drop(columns=["_top", "_moorpy_top", "_moorpy_cm"]), extrapolated
+
+
+def _stiffness_case(label: str, cfg, quick: bool, steps) -> tuple[list, list, float]:
+    """(stiffness rows, frequency rows, heave added mass as a share of the cable mass) of one case against MoorPy."""
+    from arecibo_casadi.peers.moorpy import moorpy_equilibrium, platform_stiffness, rigid_body_frequencies_hz
+
+    stiff, freq = [], []
+    # stiffness and rigid-body frequencies at STIFFNESS_ELEMENTS
+    n = STIFFNESS_ELEMENTS if not quick else 20
+    cfg_n = cfg.replace(n_elements=n)
+    eq = solve_equilibrium(cfg_n)
+    modes = modal_analysis(cfg_n, equilibrium=eq, damped=False)
+    ours_k = platform_stiffness(modes)
+    steps.done(f"{label}: stiffness at {n} elements")
+    peer = moorpy_equilibrium(cfg, n_segments=n, cm_guess_m=float(eq.cm_position_m[2]))
+    theirs_k = peer["stiffness"]
+    scale = np.max(np.abs(np.diag(theirs_k)))
+    for i, dof in enumerate(("surge", "sway", "heave", "roll", "pitch", "yaw")):
         stiff.append(
             {
                 "case": label,
-                "dof": "whole matrix",
-                "ours_diagonal": math.nan,
-                "moorpy_diagonal": math.nan,
-                "difference_rel": float(np.max(np.abs(ours_k - theirs_k)) / scale),
+                "dof": dof,
+                "ours_diagonal": ours_k[i, i],
+                "moorpy_diagonal": theirs_k[i, i],
+                "difference_rel": abs(ours_k[i, i] / theirs_k[i, i] - 1.0),
             }
         )
-        massless_peer = rigid_body_frequencies_hz(theirs_k, cfg)
-        massless_ours = rigid_body_frequencies_hz(ours_k, cfg)
-        # the six platform modes, each the mode of largest energy share in its degree of freedom
-        dofs = ("surge", "sway", "heave", "roll", "pitch", "yaw")
-        picks = {int(modes.table[f"ke_{dof}"].idxmax()) for dof in dofs}
-        with_cables = np.sort(modes.table.frequency_hz.to_numpy()[sorted(picks)])
-        heave = int(modes.table["ke_heave"].idxmax())
-        cable_mass = sum(cfg.cables.density_kg_m3 * ch.area_m2 * ch.unstretched_length_m for ch in derive(cfg).chains)
-        k_heave = ours_k[2, 2]
-        added = k_heave / (2 * math.pi * float(modes.table.frequency_hz[heave])) ** 2 - cfg.platform.mass_kg
-        extra[-1]["heave_added_mass_share_of_cable_mass"] = added / cable_mass
-        for k in range(6):
-            freq.append(
-                {
-                    "case": label,
-                    "mode": k + 1,
-                    "moorpy_massless_hz": massless_peer[k],
-                    "ours_massless_hz": massless_ours[k],
-                    "ours_with_cable_mass_hz": with_cables[k] if k < len(with_cables) else math.nan,
-                }
-            )
+    stiff.append(
+        {
+            "case": label,
+            "dof": "whole matrix",
+            "ours_diagonal": math.nan,
+            "moorpy_diagonal": math.nan,
+            "difference_rel": float(np.max(np.abs(ours_k - theirs_k)) / scale),
+        }
+    )
+    massless_peer = rigid_body_frequencies_hz(theirs_k, cfg)
+    massless_ours = rigid_body_frequencies_hz(ours_k, cfg)
+    # the six platform modes, each the mode of largest energy share in its degree of freedom
+    dofs = ("surge", "sway", "heave", "roll", "pitch", "yaw")
+    picks = {int(modes.table[f"ke_{dof}"].idxmax()) for dof in dofs}
+    with_cables = np.sort(modes.table.frequency_hz.to_numpy()[sorted(picks)])
+    heave = int(modes.table["ke_heave"].idxmax())
+    cable_mass = sum(cfg.cables.density_kg_m3 * ch.area_m2 * ch.unstretched_length_m for ch in derive(cfg).chains)
+    k_heave = ours_k[2, 2]
+    added = k_heave / (2 * math.pi * float(modes.table.frequency_hz[heave])) ** 2 - cfg.platform.mass_kg
+    for k in range(6):
+        freq.append(
+            {
+                "case": label,
+                "mode": k + 1,
+                "moorpy_massless_hz": massless_peer[k],
+                "ours_massless_hz": massless_ours[k],
+                "ours_with_cable_mass_hz": with_cables[k] if k < len(with_cables) else math.nan,
+            }
+        )
+    return stiff, freq, added / cable_mass
+
+
+def _compute(quick, t0, elements, cases, steps) -> PeerResults:
+    conv, extra, stiff, freq = [], [], [], []
+    for label, preset, changes in cases:
+        cfg = _config(preset, changes)
+        frame, extrapolated = _convergence_case(label, cfg, elements, steps)
+        conv.append(frame)
+        s_rows, f_rows, added_share = _stiffness_case(label, cfg, quick, steps)
+        extrapolated["heave_added_mass_share_of_cable_mass"] = added_share
+        extra.append(extrapolated)
+        stiff += s_rows
+        freq += f_rows
     t_moorpy = time.perf_counter() - t0
     md = compute_moordyn(quick=quick)
     return PeerResults(
