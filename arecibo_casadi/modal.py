@@ -379,6 +379,25 @@ def _label(r: dict) -> str:
     return label
 
 
+def _modes(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndarray, lay):
+    """(every eigenvalue of the first-order system, one per mode by |lambda|, the mass-normalised shapes, how many
+    roots are real): one eigenvalue per conjugate pair; real (overdamped) roots are kept and counted."""
+    nq = mass.shape[0]
+    m_inv_k = np.linalg.solve(mass, stiffness)
+    m_inv_c = np.linalg.solve(mass, damping)
+    first_order = np.block([[np.zeros((nq, nq)), np.eye(nq)], [-m_inv_k, -m_inv_c]])
+    lam, vec = scipy.linalg.eig(first_order)
+    tol = 1e-9 * np.max(np.abs(lam))
+    keep = lam.imag > tol
+    real_roots = np.abs(lam.imag) <= tol
+    eig = np.concatenate([lam[keep], lam[real_roots]])
+    phis = np.concatenate([vec[:nq, keep], vec[:nq, real_roots]], axis=1)
+    order = np.argsort(np.abs(eig), kind="stable")
+    eig, phis = eig[order], phis[:, order]
+    shapes = np.column_stack([_mass_normalise(phis[:, k], mass) for k in range(phis.shape[1])])
+    return lam, eig, _align_degenerate(shapes, np.abs(eig), mass, lay), int(np.sum(real_roots))
+
+
 def modal_analysis(
     config: AreciboConfig,
     wind: SteadyWind = CALM,
@@ -421,21 +440,8 @@ def modal_analysis(
     if not (np.all(np.isfinite(stiffness)) and np.all(np.isfinite(damping))):
         raise ConfigError("equilibrium", "non-finite Jacobian", "an equilibrium with finite forces and derivatives")
 
-    m_inv_k = np.linalg.solve(mass, stiffness)
-    m_inv_c = np.linalg.solve(mass, damping)
-    first_order = np.block([[np.zeros((nq, nq)), np.eye(nq)], [-m_inv_k, -m_inv_c]])
     stage(f"eigen-solve of {2 * nq} states")
-    lam, vec = scipy.linalg.eig(first_order)
-    # one eigenvalue per conjugate pair; real (overdamped) roots are kept and counted
-    tol = 1e-9 * np.max(np.abs(lam))
-    keep = lam.imag > tol
-    real_roots = np.abs(lam.imag) <= tol
-    eig = np.concatenate([lam[keep], lam[real_roots]])
-    phis = np.concatenate([vec[:nq, keep], vec[:nq, real_roots]], axis=1)
-    order = np.argsort(np.abs(eig), kind="stable")
-    eig, phis = eig[order], phis[:, order]
-    shapes = np.column_stack([_mass_normalise(phis[:, k], mass) for k in range(phis.shape[1])])
-    shapes = _align_degenerate(shapes, np.abs(eig), mass, lay)
+    lam, eig, shapes, n_real = _modes(mass, stiffness, damping, lay)
 
     stage("energy shares and labels")
     ea_over_le = np.repeat(element_axial_stiffness(config), config.n_elements)
@@ -460,7 +466,7 @@ def modal_analysis(
         coordinate_map=g,
         table=table,
         solve_time_s=time.perf_counter() - t0,
-        extras={"n_real_eigenvalues": int(np.sum(real_roots))},
+        extras={"n_real_eigenvalues": n_real},
     )
 
 

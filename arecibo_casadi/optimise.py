@@ -255,6 +255,58 @@ def _attachment_solver(structure: Structure, nd: int, aggregate: str, ipopt_item
     return ca.nlpsol("attachment", "ipopt", nlp, opts), n_tensions
 
 
+def _constraint_bounds(nq: int, nd: int, n_tensions: int) -> tuple[list, list]:
+    """The programme's constraint bounds: the zero-wind balance, then per direction its balance, the tensions, the
+    tower-top motion, the tilt cap and the epigraph."""
+    per_direction = nq + n_tensions + 3 + 1 + 1  # residual, tensions, deflection change, tilt cap, epigraph
+    lbg = [0.0] * nq
+    ubg = [0.0] * nq
+    for _ in range(nd):
+        lbg += [0.0] * nq + [-math.inf] * n_tensions + [-TOWER_DEFLECTION_LIMIT_M] * 3 + [-math.inf, 0.0]
+        ubg += [0.0] * nq + [0.0] * n_tensions + [TOWER_DEFLECTION_LIMIT_M] * 3 + [0.0, math.inf]
+    assert len(lbg) == nq + nd * per_direction
+    return lbg, ubg
+
+
+def _failure(sol, stats, lbg, ubg, nq: int, nd: int, n_tensions: int, rows, problem, strengths, initial_radius_m):
+    """The ConvergenceError of an attachment programme IPOPT did not solve, naming the constraints violated at its
+    last iterate (or, where none is finite there, what the start breaks)."""
+    lo, hi = problem.radius_bounds_m
+    per_direction = nq + n_tensions + 3 + 1 + 1
+    status = stats.get("return_status", "")
+    g = np.asarray(sol["g"]).ravel()
+    over = np.maximum(np.asarray(lbg) - g, 0.0) + np.maximum(g - np.asarray(ubg), 0.0)
+    groups = {"static balance": [], "tension limit": [], "tower-top motion limit": [], "tilt cap": []}
+    for k in range(nd):
+        at = nq + k * per_direction
+        groups["static balance"].append(over[at : at + nq].max(initial=0.0))
+        groups["tension limit"].append(over[at + nq : at + nq + n_tensions].max(initial=0.0))
+        groups["tower-top motion limit"].append(over[at + nq + n_tensions : at + nq + n_tensions + 3].max())
+        groups["tilt cap"].append(over[at + nq + n_tensions + 3])
+    violated = [f"{name} by {max(v):.3g}" for name, v in groups.items() if max(v) > 1e-6]
+    if not violated or not np.all(np.isfinite(g)):
+        # no violation to name at the last iterate: say what the start breaks, from the rootfinder's figures
+        allowed = float(np.min(strengths)) / problem.safety_factor
+        worst = max(rw["max_tension_per_cable_n"] for rw in rows)
+        violated = [
+            f"tension limit (no finite violation there; at the start, {initial_radius_m:g} m, the largest "
+            f"tension per real cable is {worst:.4g} N against the allowed {allowed:.4g} N)"
+        ]
+    what = (
+        "; at the last iterate the " + ", the ".join(violated) + " (tension in N per element, motion in m; "
+        f"allowed tension: breaking strength / safety factor {problem.safety_factor:g}; motion limit "
+        f"{TOWER_DEFLECTION_LIMIT_M:g} m; radius in [{lo:g}, {hi:g}] m)"
+        if violated
+        else ""
+    )
+    return ConvergenceError(
+        "IPOPT did not solve the attachment problem" + what,
+        residual_norm=float(np.max(np.abs(g[:nq]))),
+        iterations=int(stats.get("iter_count", -1)),
+        detail=status,
+    )
+
+
 def optimise_attachment(
     config: AreciboConfig,
     problem: AttachmentProblem = AttachmentProblem(),
@@ -295,13 +347,7 @@ def optimise_attachment(
             model_parameters(config),
         ]
     )
-    per_direction = nq + n_tensions + 3 + 1 + 1  # residual, tensions, deflection change, tilt cap, epigraph
-    lbg = [0.0] * nq
-    ubg = [0.0] * nq
-    for _ in range(nd):
-        lbg += [0.0] * nq + [-math.inf] * n_tensions + [-TOWER_DEFLECTION_LIMIT_M] * 3 + [-math.inf, 0.0]
-        ubg += [0.0] * nq + [0.0] * n_tensions + [TOWER_DEFLECTION_LIMIT_M] * 3 + [0.0, math.inf]
-    assert len(lbg) == nq + nd * per_direction
+    lbg, ubg = _constraint_bounds(nq, nd, n_tensions)
     # start from rootfinder equilibria at the initial radius
     eq0, eqs, rows = _figures_at(config, problem, initial_radius_m)
     start_terms = [rw["error_in_fp_m"] / e_ref + problem.weight_tilt * rw["tilt_rad"] / t_ref for rw in rows]
@@ -315,37 +361,7 @@ def optimise_attachment(
     stats = solver.stats()
     status = stats.get("return_status", "")
     if not stats.get("success", False):
-        g = np.asarray(sol["g"]).ravel()
-        over = np.maximum(np.asarray(lbg) - g, 0.0) + np.maximum(g - np.asarray(ubg), 0.0)
-        groups = {"static balance": [], "tension limit": [], "tower-top motion limit": [], "tilt cap": []}
-        for k in range(nd):
-            at = nq + k * per_direction
-            groups["static balance"].append(over[at : at + nq].max(initial=0.0))
-            groups["tension limit"].append(over[at + nq : at + nq + n_tensions].max(initial=0.0))
-            groups["tower-top motion limit"].append(over[at + nq + n_tensions : at + nq + n_tensions + 3].max())
-            groups["tilt cap"].append(over[at + nq + n_tensions + 3])
-        violated = [f"{name} by {max(v):.3g}" for name, v in groups.items() if max(v) > 1e-6]
-        if not violated or not np.all(np.isfinite(g)):
-            # no violation to name at the last iterate: say what the start breaks, from the rootfinder's figures
-            allowed = float(np.min(strengths)) / problem.safety_factor
-            worst = max(rw["max_tension_per_cable_n"] for rw in rows)
-            violated = [
-                f"tension limit (no finite violation there; at the start, {initial_radius_m:g} m, the largest "
-                f"tension per real cable is {worst:.4g} N against the allowed {allowed:.4g} N)"
-            ]
-        what = (
-            "; at the last iterate the " + ", the ".join(violated) + " (tension in N per element, motion in m; "
-            f"allowed tension: breaking strength / safety factor {problem.safety_factor:g}; motion limit "
-            f"{TOWER_DEFLECTION_LIMIT_M:g} m; radius in [{lo:g}, {hi:g}] m)"
-            if violated
-            else ""
-        )
-        raise ConvergenceError(
-            "IPOPT did not solve the attachment problem" + what,
-            residual_norm=float(np.max(np.abs(g[:nq]))),
-            iterations=int(stats.get("iter_count", -1)),
-            detail=status,
-        )
+        raise _failure(sol, stats, lbg, ubg, nq, nd, n_tensions, rows, problem, strengths, initial_radius_m)
     radius = float(sol["x"][0])
     # every figure of the optimum is recomputed by the rootfinder: an independent check of the NLP's equilibria
     fig = evaluate(config, problem, radius, references)

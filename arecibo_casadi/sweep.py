@@ -653,6 +653,23 @@ def _client(scheduler: str | None, scheduler_timeout_s: float, description: str,
     return client
 
 
+def _store_dir(cache_dir) -> Path:
+    """The case store (``cache_dir`` or :func:`default_cache_dir`), checked writable and marked as a store."""
+    from arecibo_casadi.report.folders import ensure_writable_dir
+
+    cache = Path(cache_dir) if cache_dir is not None else default_cache_dir()
+    ensure_writable_dir("cache_dir", cache)
+    (cache / STORE_MARKER).touch()
+    return cache
+
+
+def _bar(total: int, initial: int, description: str):
+    """The sweep's progress bar on stderr (shown at once: a sweep's cases take seconds each)."""
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=initial, desc=description, unit="case")
+
+
 def run_sweep(
     cases: pd.DataFrame,
     *,
@@ -674,21 +691,13 @@ def run_sweep(
     """
     scheduler_timeout_s = _check_sweep_options(cases, workers, scheduler, scheduler_timeout_s)
     validate_cases(cases)
-    cache = Path(cache_dir) if cache_dir is not None else default_cache_dir()
-    from arecibo_casadi.report.folders import ensure_writable_dir
-
-    ensure_writable_dir("cache_dir", cache)
-    (cache / STORE_MARKER).touch()
+    cache = _store_dir(cache_dir)
     rows = cases.to_dict(orient="records")
     specs = [case_spec(r) for r in rows]
     keys = [case_key(s) for s in specs]
     results, todo = _stored_results(cache, keys)
     client = _client(scheduler, scheduler_timeout_s, description, todo)
-    bar = None
-    if progress and todo:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(rows), initial=len(rows) - len(todo), desc=description, unit="case")
+    bar = _bar(len(rows), len(rows) - len(todo), description) if progress and todo else None
 
     def finish(i: int, res: dict) -> None:
         res = dict(res, cached=False)

@@ -300,12 +300,46 @@ def _tiedown_loads(P, s: Structure, lift, centre, thermal, r_cm, rot, sums: _Sum
     return tiedown_top, tiedown_length, tiedown_force
 
 
+def _chain_points(q, v, lay, chain, n: int, r_cm, v_cm, rot, omega):
+    """(positions, velocities of each chain's points, tower top first (None: the tower's own), and each chain's
+    platform attachment in the inertial frame)."""
+    pos_of, vel_of, attach_inertial = {}, {}, [None] * len(chain)
+    for j, ch in enumerate(chain):
+        r_att = r_cm + ca.mtimes(rot, ch["body"])
+        v_att = v_cm + ca.mtimes(rot, ca.cross(omega, ch["body"]))
+        attach_inertial[j] = r_att
+        pos_of[j] = [None] + [q[lay.node(j, k)] for k in range(1, n)] + [r_att]
+        vel_of[j] = [None] + [v[lay.node(j, k)] for k in range(1, n)] + [v_att]
+    return pos_of, vel_of, attach_inertial
+
+
+def _gregorian_load(P, s: Structure, w, u_p, v_cm, omega, rot, dome_body, eps):
+    """(force, body moment) of the Gregorian's drag: through the centre of mass (section 5.5.5), or at the dome
+    with the moment of its lever (the thesis's future work, section 8; N40); None for none (nothing is added to
+    the graph)."""
+    if s.gregorian and s.gregorian_drag_at == "dome":
+        u_d = w - (v_cm + ca.mtimes(rot, ca.cross(omega, dome_body)))
+        f_g = aero.gregorian_drag(u_d, P.air_density_kg_m3, P.kinematic_viscosity_m2_s, P.gregorian_diameter_m, eps)
+        return f_g, ca.cross(dome_body, ca.mtimes(rot.T, f_g))
+    if s.gregorian:
+        f_g = aero.gregorian_drag(u_p, P.air_density_kg_m3, P.kinematic_viscosity_m2_s, P.gregorian_diameter_m, eps)
+        return f_g, None
+    return None, None
+
+
+def _damp_nodes(node_force: list, alpha, chain, n: int, v, lay) -> None:
+    """The settle's mass-proportional damping on every free node (in place; zero at rest)."""
+    for j, ch in enumerate(chain):
+        for k in range(1, n):
+            idx = j * (n - 1) + (k - 1)
+            node_force[idx] = node_force[idx] - alpha * ch["m_e"] * v[lay.node(j, k)]
+
+
 def _expressions(q, v, w, p, s: Structure):
     """Every physical quantity of the model as SX expressions of (q, v, w, p)."""
     lay = s.state_layout
     P = Params(p, s.parameter_layout)
     n = s.n_elements
-    n_chains = len(s.chain_towers)
     g = P.gravity_m_s2
     eps = P.speed_eps_m_s
     gvec = ca.vertcat(0, 0, -g)
@@ -323,13 +357,7 @@ def _expressions(q, v, w, p, s: Structure):
 
     chain = _chain_constants(P, s, lift, centre, thermal)
     sums = _Sums()
-    pos_of, vel_of, attach_inertial = {}, {}, [None] * n_chains
-    for j, ch in enumerate(chain):
-        r_att = r_cm + ca.mtimes(rot, ch["body"])
-        v_att = v_cm + ca.mtimes(rot, ca.cross(omega, ch["body"]))
-        attach_inertial[j] = r_att
-        pos_of[j] = [None] + [q[lay.node(j, k)] for k in range(1, n)] + [r_att]
-        vel_of[j] = [None] + [v[lay.node(j, k)] for k in range(1, n)] + [v_att]
+    pos_of, vel_of, attach_inertial = _chain_points(q, v, lay, chain, n, r_cm, v_cm, rot, omega)
     deflections, tops = _tower_tops(P, s, chain, pos_of, vel_of, sums)
     node_force, tensions, top_forces, top_vectors, point_masses = _cable_loads(
         s, chain, pos_of, vel_of, w, eps, g, rot, sums
@@ -345,16 +373,11 @@ def _expressions(q, v, w, p, s: Structure):
     platform_force += P.platform_mass_kg * gvec
     platform_force += aero.platform_drag(u_p, z_body, P.air_density_kg_m3, P.cda_side_m2, P.cda_top_m2, eps)
     dome_body = ins["dome"] - centre
-    if s.gregorian and s.gregorian_drag_at == "dome":
-        # at the dome, with the moment of its lever (the thesis's future work, section 8; N40)
-        u_d = w - (v_cm + ca.mtimes(rot, ca.cross(omega, dome_body)))
-        f_g = aero.gregorian_drag(u_d, P.air_density_kg_m3, P.kinematic_viscosity_m2_s, P.gregorian_diameter_m, eps)
+    f_g, m_g = _gregorian_load(P, s, w, u_p, v_cm, omega, rot, dome_body, eps)
+    if f_g is not None:
         platform_force += f_g
-        moment_body += ca.cross(dome_body, ca.mtimes(rot.T, f_g))
-    elif s.gregorian:  # section 5.5.5: through the centre of mass
-        platform_force += aero.gregorian_drag(
-            u_p, P.air_density_kg_m3, P.kinematic_viscosity_m2_s, P.gregorian_diameter_m, eps
-        )
+    if m_g is not None:
+        moment_body += m_g
     # the slab (eq. 5.3) holds the mass the instruments do not; its inertia scales with its mass
     slab = ca.diag(ca.vertcat(P.ixx_kg_m2, P.iyy_kg_m2, P.izz_kg_m2)) * (
         (P.platform_mass_kg - ins["mass"]) / P.platform_mass_kg
@@ -370,10 +393,7 @@ def _expressions(q, v, w, p, s: Structure):
 
     # settle-only damping, proportional to mass: zero at rest, so it cannot move an equilibrium
     alpha = P.extra_damping_per_s
-    for j, ch in enumerate(chain):
-        for k in range(1, n):
-            idx = j * (n - 1) + (k - 1)
-            node_force[idx] = node_force[idx] - alpha * ch["m_e"] * v[lay.node(j, k)]
+    _damp_nodes(node_force, alpha, chain, n, v, lay)
     platform_force_damped = platform_force - alpha * m_total * v_cm
     moment_damped = moment_body - alpha * ca.mtimes(inertia, omega)
 

@@ -122,54 +122,10 @@ class ParameterLayout:
         return len(self.names)
 
 
-def parameter_values(
-    config: AreciboConfig,
-    *,
-    chains: tuple[CableChain, ...] | None = None,
-    tiedowns: tuple[Tiedown, ...] | None = None,
-    extra_damping_per_s: float = 0.0,
-    jack_tension_n: float | None = None,
-    tiedown_lengths_m: tuple[float, ...] | None = None,
-) -> dict[str, float]:
-    """Every parameter of ``config`` by name (``chains``/``tiedowns`` replace the derived network, for tests).
-
-    ``jack_tension_n`` replaces the set jack tension (the 'height' mode's solution); ``tiedown_lengths_m`` are the
-    unstretched lengths of locked tiedowns, which come from an equilibrium: a locked network without them is refused
-    (:func:`arecibo_casadi.equilibrium.model_parameters` resolves them).
-    """
-    d = derive(config)
-    chains = d.chains if chains is None else chains
-    tiedowns = d.tiedowns if tiedowns is None else tiedowns
-    a, c, net = config.aero, config.cables, config.network
-    values: dict[str, float] = {
-        "platform_mass_kg": config.platform.mass_kg,
-        "ixx_kg_m2": d.platform_inertia_kg_m2[0],
-        "iyy_kg_m2": d.platform_inertia_kg_m2[1],
-        "izz_kg_m2": d.platform_inertia_kg_m2[2],
-        "attach_radius_m": config.platform.attach_radius_m,
-        "tower_radius_m": config.tower_radius_m,
-        "air_density_kg_m3": a.air_density_kg_m3,
-        "kinematic_viscosity_m2_s": a.kinematic_viscosity_m2_s,
-        "cda_side_m2": a.cd_side * a.area_side_m2,
-        "cda_top_m2": a.cd_top * a.area_top_m2,
-        "gregorian_diameter_m": a.gregorian_diameter_m,
-        "gravity_m_s2": config.gravity_m_s2,
-        "speed_eps_m_s": a.speed_regularisation_m_s,
-        "extra_damping_per_s": extra_damping_per_s,
-        "thermal_strain": d.thermal_strain,
-        "jack_tension_n": net.tiedown_tension_n if jack_tension_n is None else jack_tension_n,
-        "cm_below_attachment_m": config.platform.cm_below_attachment_m,
-        **instrument_values(config),
-    }
-    locked = ()
-    if net.tiedowns == "locked" and tiedowns:
-        if tiedown_lengths_m is None or len(tiedown_lengths_m) != len(tiedowns):
-            # the lengths are those of the reference equilibrium: the model does not solve equilibria itself
-            raise ValueError(
-                "locked tiedowns need their unstretched lengths (tiedown_lengths_m): "
-                "arecibo_casadi.equilibrium.model_parameters(config) resolves them"
-            )
-        locked = tuple(tiedown_lengths_m)
+def _network_values(config: AreciboConfig, d, chains, tiedowns, locked: tuple) -> dict[str, float]:
+    """The towers', chains' and tiedowns' parameters by name (``locked``: the locked tiedowns' lengths, or ())."""
+    c = config.cables
+    values: dict[str, float] = {}
     shifts, rises = thermal_tower_shifts(config)
     for i in range(3):
         values[_tower_name(i, "k_eff_n_per_m")] = d.towers.k_used_n_per_m[i]
@@ -207,6 +163,58 @@ def parameter_values(
             ("unstretched_length_m", locked[k] if locked else 1.0),
         ):
             values[f"tiedown{k}_{f}"] = v
+    return values
+
+
+def parameter_values(
+    config: AreciboConfig,
+    *,
+    chains: tuple[CableChain, ...] | None = None,
+    tiedowns: tuple[Tiedown, ...] | None = None,
+    extra_damping_per_s: float = 0.0,
+    jack_tension_n: float | None = None,
+    tiedown_lengths_m: tuple[float, ...] | None = None,
+) -> dict[str, float]:
+    """Every parameter of ``config`` by name (``chains``/``tiedowns`` replace the derived network, for tests).
+
+    ``jack_tension_n`` replaces the set jack tension (the 'height' mode's solution); ``tiedown_lengths_m`` are the
+    unstretched lengths of locked tiedowns, which come from an equilibrium: a locked network without them is refused
+    (:func:`arecibo_casadi.equilibrium.model_parameters` resolves them).
+    """
+    d = derive(config)
+    chains = d.chains if chains is None else chains
+    tiedowns = d.tiedowns if tiedowns is None else tiedowns
+    a, net = config.aero, config.network
+    values: dict[str, float] = {
+        "platform_mass_kg": config.platform.mass_kg,
+        "ixx_kg_m2": d.platform_inertia_kg_m2[0],
+        "iyy_kg_m2": d.platform_inertia_kg_m2[1],
+        "izz_kg_m2": d.platform_inertia_kg_m2[2],
+        "attach_radius_m": config.platform.attach_radius_m,
+        "tower_radius_m": config.tower_radius_m,
+        "air_density_kg_m3": a.air_density_kg_m3,
+        "kinematic_viscosity_m2_s": a.kinematic_viscosity_m2_s,
+        "cda_side_m2": a.cd_side * a.area_side_m2,
+        "cda_top_m2": a.cd_top * a.area_top_m2,
+        "gregorian_diameter_m": a.gregorian_diameter_m,
+        "gravity_m_s2": config.gravity_m_s2,
+        "speed_eps_m_s": a.speed_regularisation_m_s,
+        "extra_damping_per_s": extra_damping_per_s,
+        "thermal_strain": d.thermal_strain,
+        "jack_tension_n": net.tiedown_tension_n if jack_tension_n is None else jack_tension_n,
+        "cm_below_attachment_m": config.platform.cm_below_attachment_m,
+        **instrument_values(config),
+    }
+    locked = ()
+    if net.tiedowns == "locked" and tiedowns:
+        if tiedown_lengths_m is None or len(tiedown_lengths_m) != len(tiedowns):
+            # the lengths are those of the reference equilibrium: the model does not solve equilibria itself
+            raise ValueError(
+                "locked tiedowns need their unstretched lengths (tiedown_lengths_m): "
+                "arecibo_casadi.equilibrium.model_parameters(config) resolves them"
+            )
+        locked = tuple(tiedown_lengths_m)
+    values.update(_network_values(config, d, chains, tiedowns, locked))
     return values
 
 

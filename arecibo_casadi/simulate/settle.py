@@ -140,6 +140,36 @@ def check_times(duration_s: float, output_step_s: float) -> int:
     return n_total
 
 
+def _target(config: AreciboConfig, wind: SteadyWind, extra_damping_per_s: float):
+    """(the rootfinder's equilibrium under ``wind`` or None where it finds none, the run's parameters)."""
+    from arecibo_casadi.equilibrium import model_parameters, solve_equilibrium
+
+    try:
+        eq = solve_equilibrium(config, wind)
+        return eq, run_parameters(eq, extra_damping_per_s)
+    except ConvergenceError:
+        return None, model_parameters(config, extra_damping_per_s=extra_damping_per_s)
+
+
+def _history(structure, times: np.ndarray, states: np.ndarray, wind: SteadyWind, p):
+    """The settle's history: centre of mass, tilt and T1's tower-top deflection at every output time."""
+    import pandas as pd
+
+    lay = structure.state_layout
+    n = len(times)
+    out = mapped_outputs(structure, n)(x=states, w=np.tile(wind.vector(), (n, 1)).T, p=p)
+    return pd.DataFrame(
+        {
+            "time_s": times,
+            "cm_x_m": states[lay.cm.start],
+            "cm_y_m": states[lay.cm.start + 1],
+            "cm_z_m": states[lay.cm.start + 2],
+            "tilt_rad": np.asarray(out["tilt"]).ravel(),
+            "deflection_t1_m": np.asarray(out["tower_deflection"])[0, :],
+        }
+    )
+
+
 def settle(
     config: AreciboConfig,
     *,
@@ -165,18 +195,11 @@ def settle(
     check_number("chunk_s", chunk_s, strict=True)
     if not isinstance(wind, SteadyWind):
         raise ConfigError("wind", type(wind).__name__, "a SteadyWind (settle has no ramp or gusts)")
-    from arecibo_casadi.equilibrium import model_parameters, solve_equilibrium
-
     set_phase("building the graph")
     # the settle is checked against the rootfinder's equilibrium under the same wind, and runs with the parameters
     # that equilibrium holds at (the 'height' mode's solved jack tension, the locked tiedown lengths); where the
     # rootfinder finds none, with the configuration's own (the set jack tension)
-    try:
-        eq = solve_equilibrium(config, wind)
-        p = run_parameters(eq, extra_damping_per_s)
-    except ConvergenceError:
-        eq = None
-        p = model_parameters(config, extra_damping_per_s=extra_damping_per_s)
+    eq, p = _target(config, wind, extra_damping_per_s)
     structure = structure_of(config)
     problem = build_problem(ProblemShape(structure))
     x_start = unstretched_state(config)
@@ -195,19 +218,7 @@ def settle(
     states = Z + x_start[:, None]
     times = output_step_s * np.arange(n_total + 1)
     lay = structure.state_layout
-    out = mapped_outputs(structure, n_total + 1)(x=states, w=np.tile(wind.vector(), (n_total + 1, 1)).T, p=p)
-    import pandas as pd
-
-    history = pd.DataFrame(
-        {
-            "time_s": times,
-            "cm_x_m": states[lay.cm.start],
-            "cm_y_m": states[lay.cm.start + 1],
-            "cm_z_m": states[lay.cm.start + 2],
-            "tilt_rad": np.asarray(out["tilt"]).ravel(),
-            "deflection_t1_m": np.asarray(out["tower_deflection"])[0, :],
-        }
-    )
+    history = _history(structure, times, states, wind, p)
     x = states[:, -1]
     distance = None if eq is None else float(np.linalg.norm(x[lay.cm] - eq.cm_position_m))
     return SettleResult(
