@@ -647,12 +647,16 @@ MODE_COLUMNS = [
     ("pe_towers", "{:.3f}", "PE towers"),
     ("pe_cables_axial", "{:.3f}", "PE axial"),
     ("pe_geometric_and_gravity", "{:.3f}", "PE rest"),
+    ("feed_per_platform", "{:.3f}", "feed/plat"),
+    ("feed_focus_share", "{:.3f}", "feed focus"),
 ]
 
 #: printed under the mode table: what the energy shares add up to
 MODE_SHARES_NOTE = (
     "energy shares of each mode: KE transl + KE rot + KE cables = 1 ((lateral): the part of KE cables across each "
-    "cable's vertical plane); PE towers + PE axial + PE rest = 1 (rest: geometric stiffness and gravity, may be < 0)"
+    "cable's vertical plane); PE towers + PE axial + PE rest = 1 (rest: geometric stiffness and gravity, may be < 0); "
+    "feed/plat: the feed's motion per unit of the largest attachment-point motion, feed focus: its share along the "
+    "beam (nan: the feed does not move)"
 )
 
 
@@ -675,9 +679,9 @@ def cmd_modal(args) -> int:
         raise ConfigError("--modes", args.modes, "an integer >= 1")
     config = config_from_args(args)
     out = ensure_writable_dir("--out", args.out) if args.out is not None else None
-    _estimate(budget.modal(config), args.force, "lower --elements")
-    fallback = False
     estimate = budget.modal(config)
+    _estimate(estimate, args.force, "lower --elements")
+    fallback = False
     modal = modal_analysis(config, _wind(args), damped=not args.undamped, progress=estimate.time_s > 10)
     table = modal.table.head(args.modes)
     if out is not None:

@@ -27,3 +27,12 @@ def _system_temp_folder(tmp_path_factory):
         os.environ.pop("TMPDIR", None)
     else:
         os.environ["TMPDIR"] = saved_env
+
+
+#: the test files whose tests run longest (each study end to end, seconds to a minute): run first, so that the
+#: workers share them at the start instead of one worker finishing them alone at the end
+LONG_FIRST = ("test_studies.py",)
+
+
+def pytest_collection_modifyitems(config, items):
+    items.sort(key=lambda item: item.path.name not in LONG_FIRST)  # stable: the order within each group is kept

@@ -337,7 +337,7 @@ def test_warnings_slack_element_and_platform_below_the_dish():
 def test_warnings_unsettled_settle_runs(capsys):
     """A short settle with the thesis's damping is still moving; a huge added damping freezes the platform at its
     release height, which looks settled but is far from the equilibrium: both say so."""
-    assert cli.main(["settle", "--duration", "60", "--json"]) == 0
+    assert cli.main(["settle", "--duration", "10", "--json"]) == 0
     s = json.loads(capsys.readouterr().out)
     assert not s["settled"] and any("not settled" in w for w in s["warnings"])
     assert cli.main(["settle", "--duration", "20", "--extra-damping", "1e9", "--json"]) == 0

@@ -47,16 +47,18 @@ def _vdp():
 
 @functools.lru_cache(maxsize=1)
 def _vdp_reference_cached(times: tuple) -> np.ndarray:
-    ode, jac = _vdp()
+    # the right-hand side in NumPy, not through CasADi: independent of the graph under test, and 2.5 times faster
+    # (scipy calls it 111,000 times at 1e-12); the two agree to 2e-13
+    eps = 1e-3
     return solve_ivp(
-        lambda tt, y: np.asarray(ode(y, tt, 1e-3)).ravel(),
+        lambda tt, y: np.array([y[1], ((1 - y[0] ** 2) * y[1] - y[0]) / eps]),
         (0, 2),
         [2.0, 0.0],
         method="Radau",
         rtol=1e-12,
         atol=1e-12,
         t_eval=np.array(times),
-        jac=lambda tt, y: np.asarray(jac(y, tt, 1e-3)),
+        jac=lambda tt, y: np.array([[0.0, 1.0], [(-2 * y[0] * y[1] - 1) / eps, (1 - y[0] ** 2) / eps]]),
     ).y
 
 

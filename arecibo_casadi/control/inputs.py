@@ -214,10 +214,6 @@ class OperationInputs:
         return pd.DataFrame(self.log)
 
 
-def is_finite_number(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-
-
 def _jsonable(v):
     if isinstance(v, np.ndarray):
         return v.tolist()

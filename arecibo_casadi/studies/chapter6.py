@@ -116,7 +116,7 @@ def compute_settle(quick: bool = False) -> dict:
     config = original()
     literal_config = config.replace(**{"cables.damping_law": "literal"})
     solve_equilibrium(config)  # the first call builds the graph; the table reports a solve
-    span = 60.0 if quick else 400.0  # the thesis's figures show the first 400 s of its 1500
+    span = 20.0 if quick else 400.0  # the thesis's figures show the first 400 s of its 1500
     return {
         "config": config,
         "span": span,

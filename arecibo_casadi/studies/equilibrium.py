@@ -216,7 +216,7 @@ def compute(quick: bool = False) -> EquilibriumResults:
         (s_, solve_equilibrium(o, SteadyWind(speed_m_s=float(s_)), reference=eq)) for s_ in (0, 5, 10, 15, 20, 25, 30)
     ]
     ea = derive(o).cable_area_m2 * o.cables.youngs_modulus_pa
-    long_s = 60.0 if quick else 1500.0
+    long_s = 20.0 if quick else 1500.0
     return EquilibriumResults(
         quick,
         eq,
@@ -608,8 +608,10 @@ def _settle_section(res: EquilibriumResults, out) -> list[str]:
         "",
         "![settle](settle.png)",
         "",
-        f"With the element damping of errata 3 alone, {long_s:.0f} s is not enough: the platform still moves"
-        f" {thesis_damping.late_amplitude_m():.2f} m peak to peak in the last tenth of the run. The heave mode's damping"
+        f"With the element damping of errata 3 alone, {long_s:.0f} s is "
+        f"{'not ' if thesis_damping.late_amplitude_m() > 1e-3 else ''}enough (criterion: below 1 mm peak to peak): the "
+        f"platform moves {thesis_damping.late_amplitude_m():.2f} m peak to peak in the last tenth of the run. The heave "
+        "mode's damping"
         " ratio from the cables is of order 1e-4 (the element dashpots act in series along the cable and only their"
         " vertical share works on heave), so its decay time is thousands of seconds. Eq. 3.11 read literally,"
         f" 2 xi sqrt(T A E eps / g) = 2 xi T / sqrt(g), would give {c_literal:.3g} N s/m per element at the equilibrium"
