@@ -1,8 +1,15 @@
 """Shared fixtures: equilibria are cheap (about a millisecond) once a structure is built."""
 
-import pytest
+import os
 
-from arecibo_casadi import original, solve_equilibrium
+# one BLAS thread per process, set before any worker starts (they inherit it): the workers already use every core,
+# and 2 workers with 2 OpenBLAS threads each took 58 s for the two longest study tests against 45 s with one
+for _name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_name, "1")
+
+import pytest  # noqa: E402
+
+from arecibo_casadi import original, solve_equilibrium  # noqa: E402
 
 
 @pytest.fixture(scope="session")
