@@ -157,3 +157,17 @@ def test_the_recorded_library_versions_are_the_installed_ones():
     for name in ("scipy", "pandas", "numpy", "casadi"):
         assert installed_version(name) == version(name)
     assert library_versions()["scipy"] == version("scipy")
+
+
+def test_simulate_stays_the_function_when_its_subpackage_is_imported_and_loads_on_first_use():
+    """``import arecibo_casadi`` leaves the run package out (whole-process time, issue 24); importing it later (the
+    CLI does) must not turn ``ac.simulate`` into the subpackage."""
+    code = (
+        "import sys\n"
+        "import arecibo_casadi as ac\n"
+        "print('arecibo_casadi.simulate' in sys.modules)\n"
+        "from arecibo_casadi.simulate import budget, failure\n"
+        "print(callable(ac.simulate), ac.simulate.__name__, callable(ac.settle), ac.Simulation.__name__)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split("\n")
+    assert out[0] == "False" and out[1] == "True simulate True Simulation"
