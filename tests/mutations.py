@@ -190,8 +190,8 @@ MUTATIONS = [
     (
         "the Gregorian's drag at the dome without its moment",
         "arecibo_casadi/model/assemble.py",
-        "        moment_body += ca.cross(dome_body, ca.mtimes(rot.T, f_g))",
-        "        pass",
+        "        return f_g, ca.cross(dome_body, ca.mtimes(rot.T, f_g))",
+        "        return f_g, None",
         ("tests/test_instruments.py",),
     ),
     (
@@ -221,6 +221,20 @@ MUTATIONS = [
         "            p[self.stroke_index] += s",
         "            p[self.stroke_index] += 0 * s",
         ("tests/test_control.py",),
+    ),
+    (
+        "a stiffness of 1e20 N/m from a table or JSON read as finite (not rigid)",
+        "arecibo_casadi/config/files.py",
+        "and k >= RIGID_FROM_N_PER_M:",
+        "and k > 1e300:",
+        ("tests/test_config.py",),
+    ),
+    (
+        "whole floats of integer fields left floats (the integer fields read off the wrong annotation)",
+        "arecibo_casadi/config/fields.py",
+        'if g.type == "int"}',
+        'if g.type == "float"}',
+        ("tests/test_config.py",),
     ),
 ]
 

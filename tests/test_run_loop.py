@@ -14,6 +14,7 @@ from arecibo_casadi.model.geometry import derive
 from arecibo_casadi.simulate.failure import CableBreak
 
 PACKAGE = Path(ac.__file__).parent
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_derive_runs_once_per_simulate_and_once_per_configuration_of_a_failure_run():
@@ -219,3 +220,16 @@ def test_the_cycle_finder_finds_a_cycle(tmp_path):
     (pkg / "model" / "parameters.py").write_text("def f():\n    from ..equilibrium import g\n")
     (pkg / "equilibrium.py").write_text("from arecibo_casadi.model.parameters import f\n")
     assert cycles(import_graph(pkg)) == [["arecibo_casadi.equilibrium", "arecibo_casadi.model.parameters"]]
+
+
+def test_every_mutation_of_the_mutation_check_still_finds_its_text():
+    """tests/mutations.py changes the code by text: a pattern that no longer occurs (the code was rewritten) would
+    test nothing, so each must occur exactly once in its file."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("mutations", ROOT / "tests" / "mutations.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    for mutation in module.MUTATIONS:
+        name, path, text = mutation[:3]
+        assert (ROOT / path).read_text().count(text) == 1, (name, path)
