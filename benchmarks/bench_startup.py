@@ -12,8 +12,8 @@ Each round runs, interleaved (so the machine's load falls on all of them alike),
 - the warm ``arecibo equilibrium`` and the warm run again with Python's bytecode cached (in a temporary
   ``PYTHONPYCACHEPREFIX``, never the working tree): where ``PYTHONDONTWRITEBYTECODE`` is set, as on the machines
   these reports were made on, a process reads the bytecode it finds but writes none, so in a fresh clone every
-  process compiles the package's sources (about 0.1 s for ``equilibrium``, 0.3 s for a run); pip writes an
-  installed package's bytecode.
+  process compiles the package's sources (0.05-0.1 s for ``equilibrium``, 0.1-0.3 s for a run, by the load); pip
+  writes an installed package's bytecode.
 
 It prints the median and the fastest wall time of each over the rounds, and each one's ratio to the warm run.
 The goals of issue 24, on the 2-core machine: the warm ``arecibo equilibrium`` under 0.35 s and the warm base case
