@@ -25,6 +25,7 @@ from arecibo_casadi.config.fields import AreciboConfig
 from arecibo_casadi.config.files import from_dotted
 from arecibo_casadi.config.presets import PRESETS, get_preset
 from arecibo_casadi.errors import AreciboError, ConfigError, ConvergenceError, IntegrationError
+from arecibo_casadi.infra.process import answer as _out
 
 #: the exit codes of every subcommand (README and `arecibo --help` print this table)
 EXIT_CODES = {
@@ -501,12 +502,12 @@ def check_flags(args, parser: argparse.ArgumentParser) -> None:
 def emit_json(obj) -> None:
     from arecibo_casadi.infra.provenance import dumps
 
-    print(dumps(obj))
+    print(dumps(obj), file=_out())
 
 
 def print_warnings(warnings: list[str]) -> None:
     for w in warnings:
-        print(f"warning: {w}")
+        print(f"warning: {w}", file=_out())
 
 
 def _print_equilibrium_table(s: dict) -> None:
@@ -552,21 +553,22 @@ def _print_equilibrium_table(s: dict) -> None:
         rows.insert(1, ("changed from the preset", ", ".join(f"{k}={v}" for k, v in p["overrides"].items())))
     width = max(len(r[0]) for r in rows)
     for k, v in rows:
-        print(f"{k:<{width}}  {v}")
+        print(f"{k:<{width}}  {v}", file=_out())
     _print_cable_table(s["cables"])
     print_warnings(s["warnings"])
 
 
 def _print_cable_table(groups: list[dict]) -> None:
     """Every cable group: force per real cable at its tower top (tiedowns at the platform) and utilisation."""
-    print()
-    print("cables (T1 = T12 on +X, T2 = T8 at 120 deg, T3 = T4 at 240 deg; docs/model.md N9)")
+    print(file=_out())
+    print("cables (T1 = T12 on +X, T2 = T8 at 120 deg, T3 = T4 at 240 deg; docs/model.md N9)", file=_out())
     head = f"  {'cable':<12} {'count':>5}  {'per real cable [N]':>18}  {'breaking [N]':>12}  {'utilisation':>11}"
-    print(head + "  record")
+    print(head + "  record", file=_out())
     for g in groups:
         print(
             f"  {g['cable']:<12} {g['count']:>5}  {g['tension_per_real_cable_n']:>18.5e}  "
-            f"{g['breaking_strength_n']:>12.5e}  {g['utilisation']:>11.4f}  {g.get('record_name', '')}"
+            f"{g['breaking_strength_n']:>12.5e}  {g['utilisation']:>11.4f}  {g.get('record_name', '')}",
+            file=_out(),
         )
 
 
@@ -628,8 +630,8 @@ def cmd_settle(args) -> int:
     else:
         for k, v in s.items():
             if k not in ("provenance", "warnings"):
-                print(f"{k:<32} {v}")
-        print(f"{'config':<32} {config.name} ({s['provenance']['config_hash']})")
+                print(f"{k:<32} {v}", file=_out())
+        print(f"{'config':<32} {config.name} ({s['provenance']['config_hash']})", file=_out())
         print_warnings(s["warnings"])
     return 0
 
@@ -666,8 +668,11 @@ def _print_mode_table(table) -> None:
         cells.append([fmt.format(r[c]) for c, fmt, _ in MODE_COLUMNS])
     widths = [max(len(row[i]) for row in cells) for i in range(len(MODE_COLUMNS))]
     for row in cells:
-        print("  ".join(c.ljust(w) if i == 1 else c.rjust(w) for i, (c, w) in enumerate(zip(row, widths, strict=True))))
-    print(MODE_SHARES_NOTE)
+        print(
+            "  ".join(c.ljust(w) if i == 1 else c.rjust(w) for i, (c, w) in enumerate(zip(row, widths, strict=True))),
+            file=_out(),
+        )
+    print(MODE_SHARES_NOTE, file=_out())
 
 
 def cmd_modal(args) -> int:
@@ -703,7 +708,8 @@ def cmd_modal(args) -> int:
         print(
             f"{config.name}, {config.n_elements} elements per cable, wind {args.wind_speed:g} m/s; "
             f"{len(modal.table)} modes, stiffness ratio {modal.stiffness_ratio:.3g}, "
-            f"largest |lambda| {modal.max_eigenvalue_magnitude:.4g} 1/s, K asymmetry {modal.stiffness_asymmetry:.2e}"
+            f"largest |lambda| {modal.max_eigenvalue_magnitude:.4g} 1/s, K asymmetry {modal.stiffness_asymmetry:.2e}",
+            file=_out(),
         )
         _print_mode_table(table)
     return EXIT_OUTPUT_FALLBACK if fallback else 0
@@ -729,19 +735,25 @@ def cmd_spectral(args) -> int:
         print(
             f"{config.name}, {config.n_elements} elements per cable, {wind.speed_m_s:g} m/s toward "
             f"{wind.direction_deg:g} deg, {turbulence.spectrum} gusts of intensity {turbulence.intensity:g} up to "
-            f"{turbulence.max_frequency_hz:g} Hz; {len(res.frequencies_hz)} frequencies, {res.solve_time_s:.3f} s"
+            f"{turbulence.max_frequency_hz:g} Hz; {len(res.frequencies_hz)} frequencies, {res.solve_time_s:.3f} s",
+            file=_out(),
         )
         st = res.statistics
         width = max(len(n) for n in st.index)
-        print(f"{'output':<{width}}  {'mean':>13}  {'rms':>11}  {'nu, Hz':>8}  {'g':>5}  {'expected max':>13}")
+        print(
+            f"{'output':<{width}}  {'mean':>13}  {'rms':>11}  {'nu, Hz':>8}  {'g':>5}  {'expected max':>13}",
+            file=_out(),
+        )
         for name, row in st.iterrows():
             print(
                 f"{name:<{width}}  {row['mean']:>13.6g}  {row['rms']:>11.4e}  {row.upcrossing_rate_hz:>8.4f}  "
-                f"{row.peak_factor:>5.2f}  {row.expected_max:>13.6g}"
+                f"{row.peak_factor:>5.2f}  {row.expected_max:>13.6g}",
+                file=_out(),
             )
         print(
             f"expected extremes over {args.duration:g} s: mean + g rms, g Davenport's peak factor from the spectral "
-            "moments (a linear, Gaussian response)"
+            "moments (a linear, Gaussian response)",
+            file=_out(),
         )
         print_warnings(res.warnings)
     return EXIT_OUTPUT_FALLBACK if fallback else 0
@@ -803,16 +815,20 @@ def wind_field_from_args(args):
 def _print_indicators(summary: dict) -> None:
     ind = summary["indicators"]
     width = max(len(k) for k in ind)
-    print(f"{'metric':<{width}}  {'avg':>12}  {'rms (std)':>12}  {'peak':>12}")
+    print(f"{'metric':<{width}}  {'avg':>12}  {'rms (std)':>12}  {'peak':>12}", file=_out())
     for name, v in ind.items():
-        print(f"{name:<{width}}  {v['avg']:>12.5e}  {v['rms']:>12.5e}  {v['peak']:>12.5e}")
-    print("rms (std): the standard deviation about avg (eq. 6.9), as the thesis defines it; peak: signed (eq. 6.10)")
+        print(f"{name:<{width}}  {v['avg']:>12.5e}  {v['rms']:>12.5e}  {v['peak']:>12.5e}", file=_out())
+    print(
+        "rms (std): the standard deviation about avg (eq. 6.9), as the thesis defines it; peak: signed (eq. 6.10)",
+        file=_out(),
+    )
     s = summary["solver"]
-    print()
+    print(file=_out())
     print(
         f"{s['integrator']}: {s['n_steps']} steps, {s['n_rhs_evals']} RHS and {s['n_jac_evals']} Jacobian evaluations, "
         f"{s['n_error_test_failures']} error-test and {s['n_nonlinear_failures']} nonlinear failures; "
-        f"wall {s['wall_time_s']:.3f} s ({s['realtime_ratio']:.3g} x real time), build {s['build_time_s']:.2f} s"
+        f"wall {s['wall_time_s']:.3f} s ({s['realtime_ratio']:.3g} x real time), build {s['build_time_s']:.2f} s",
+        file=_out(),
     )
     print_warnings(summary["warnings"])
 
@@ -887,33 +903,39 @@ def cmd_failure(args) -> int:
 
 def _print_failure_run(config, run, summary: dict) -> None:
     """The failure run's text report: its events, the platform's drop and tilt, the cable groups' forces."""
-    print(f"{config.name}: {run.message} (config {summary['provenance']['config_hash']})")
+    print(f"{config.name}: {run.message} (config {summary['provenance']['config_hash']})", file=_out())
     for e in run.events:
         why = "" if e["utilisation"] is None else f" at utilisation {e['utilisation']:.3f}"
         verb = "slips out of its socket" if e["cause"] == "socket slip" else f"breaks ({e['cause']}{why})"
-        print(f"  t = {e['time_s']:8.3f} s  {e['cable']} {verb}")
-    print(f"platform drop peak {summary['platform_drop_peak_m']:.4g} m, tilt peak {summary['tilt_peak_rad']:.4g} rad")
-    print()
+        print(f"  t = {e['time_s']:8.3f} s  {e['cable']} {verb}", file=_out())
+    print(
+        f"platform drop peak {summary['platform_drop_peak_m']:.4g} m, tilt peak {summary['tilt_peak_rad']:.4g} rad",
+        file=_out(),
+    )
+    print(file=_out())
     print(
         f"  {'cable':<10} {'left':>4} {'before [N]':>12} {'peak [N]':>12} {'after [N]':>12} {'util peak':>9} "
-        f"{'at [s]':>8} {'amplif.':>8}"
+        f"{'at [s]':>8} {'amplif.':>8}",
+        file=_out(),
     )
     for _, g in run.groups.iterrows():
         print(
             f"  {g.cable:<10} {g.count_left:>4} {g.static_before_n:>12.5e} "
             f"{g.tension_per_real_cable_peak_n:>12.5e} {g.static_after_n:>12.5e} {g.utilisation_peak:>9.4f} "
-            f"{g.utilisation_peak_time_s:>8.2f} {g.dynamic_amplification:>8.3f}"
+            f"{g.utilisation_peak_time_s:>8.2f} {g.dynamic_amplification:>8.3f}",
+            file=_out(),
         )
     shown = set(run.groups.cable) if len(run.groups) else set()
     from arecibo_casadi.model.loads import group_index
 
     for g in group_index(config):
         if g["kind"] != "tiedown" and g["cable"] not in shown:
-            print(f"  {g['cable']:<10} {0:>4}  (no cable left: every one of its {g['count']} broke)")
+            print(f"  {g['cable']:<10} {0:>4}  (no cable left: every one of its {g['count']} broke)", file=_out())
     print(
         "forces per real cable at the tower top; before/after: the static equilibria before the first break and "
         "after the last; amplif.: (extreme after the first break - before) / (after - before), the dynamic "
-        "amplification of the static change (nan where the static force does not change)"
+        "amplification of the static change (nan where the static force does not change)",
+        file=_out(),
     )
 
 
@@ -963,7 +985,8 @@ def cmd_simulate(args) -> int:
         print(
             f"{config.name}, {config.n_elements} elements per cable, {w.speed_m_s:g} m/s toward {w.direction_deg:g} deg"
             + (", turbulent" if sim.wind.turbulence is not None else "")
-            + f", {args.duration:g} s (config {summary['provenance']['config_hash']})"
+            + f", {args.duration:g} s (config {summary['provenance']['config_hash']})",
+            file=_out(),
         )
         _print_indicators(summary)
     return EXIT_OUTPUT_FALLBACK if fallback else 0
@@ -1020,7 +1043,7 @@ def cmd_optimise(args) -> int:
         ]
         width = max(len(k) for k, _ in rows)
         for k, v in rows:
-            print(f"{k:<{width}}  {v}")
+            print(f"{k:<{width}}  {v}", file=_out())
         print_warnings(s["warnings"])
     return 0
 
@@ -1048,28 +1071,33 @@ def cmd_calibrate(args) -> int:
     print(
         f"{config.name}: {len(fields)} fields fitted to {len(observations)} observations by IPOPT "
         f"({cal.status}, {cal.iterations} iterations, {cal.solve_time_s:.2f} s); chi^2 {cal.chi_square:.4g} "
-        f"with {cal.degrees_of_freedom} degrees of freedom"
+        f"with {cal.degrees_of_freedom} degrees of freedom",
+        file=_out(),
     )
     ff = cal.fields_frame()
     width = max(len(n) for n in ff["field"])
-    print(f"{'field':<{width}}  {'start':>13}  {'fitted':>13}  {'std error':>11}")
+    print(f"{'field':<{width}}  {'start':>13}  {'fitted':>13}  {'std error':>11}", file=_out())
     for row in ff.itertuples():
-        print(f"{row.field:<{width}}  {row.start:>13.6g}  {row.fitted:>13.8g}  {row.standard_error:>11.3e}")
+        print(
+            f"{row.field:<{width}}  {row.start:>13.6g}  {row.fitted:>13.8g}  {row.standard_error:>11.3e}", file=_out()
+        )
     of = cal.observations_frame()
     width = max(len(n) for n in of["observation"])
-    print(f"{'observation':<{width}}  {'value':>12}  {'+-':>9}  {'fitted':>12}  {'sigmas':>7}  source")
+    print(f"{'observation':<{width}}  {'value':>12}  {'+-':>9}  {'fitted':>12}  {'sigmas':>7}  source", file=_out())
     for row in of.itertuples():
         print(
             f"{row.observation:<{width}}  {row.value:>12.6g}  {row.uncertainty:>9.3g}  {row.fitted:>12.6g}  "
-            f"{row.residual_sigma:>7.3f}  {row.source}"
+            f"{row.residual_sigma:>7.3f}  {row.source}",
+            file=_out(),
         )
     print(
         "fitted = the programme's; every observation recomputed from the fitted configuration by the rootfinder "
-        f"agrees to {cal.extras['max_gap_to_rootfinder_sigma']:.1e} of its uncertainty"
+        f"agrees to {cal.extras['max_gap_to_rootfinder_sigma']:.1e} of its uncertainty",
+        file=_out(),
     )
     print_warnings(cal.warnings)
     for path in written:
-        print(f"wrote {path}")
+        print(f"wrote {path}", file=_out())
     return 0
 
 
@@ -1112,8 +1140,8 @@ def cmd_study(args) -> int:
             )
         width = max(len(n) for n in STUDIES)
         for name, (_, description) in STUDIES.items():
-            print(f"{name:<{width}}  {description}")
-        print(f"{'all':<{width}}  " + ", ".join(ALL))
+            print(f"{name:<{width}}  {description}", file=_out())
+        print(f"{'all':<{width}}  " + ", ".join(ALL), file=_out())
         return 0
     names = list(ALL) if args.name == "all" else [args.name]
     for name in names:
@@ -1123,7 +1151,8 @@ def cmd_study(args) -> int:
     if args.name == "all" and any(a in ("-h", "--help") for a in rest):
         print(
             "arecibo study all [--quick] [--out DIR] [--workers N] [--scheduler ADDRESS] [--cache-dir DIR] "
-            "[--keep-going]: the sweep options reach the sweep studies only"
+            "[--keep-going]: the sweep options reach the sweep studies only",
+            file=_out(),
         )
         return 0
     worst = 0
@@ -1157,17 +1186,18 @@ def _study_status(rest: list[str]) -> int:
         where = "does not exist" if not folder.is_dir() else "holds no reports (no manifest, no .md file)"
         print(
             f"no reports in {folder}: it {where}; run from the repository root, or give --out DIR "
-            "(a folder a study wrote into)"
+            "(a folder a study wrote into)",
+            file=_out(),
         )
         return 0
     rows = study_status(folder, STUDIES)
-    print(f"reports in {folder}, current code {code_fingerprint()}:")
+    print(f"reports in {folder}, current code {code_fingerprint()}:", file=_out())
     width = max(len(r["study"]) for r in rows)
     for r in rows:
         detail = f"code {r['code']}, {r['finished']}" if r["code"] else ""
         if r["missing"]:
             detail += f"; missing {r['missing']}"
-        print(f"  {r['study']:<{width}}  {r['status']:<20} {detail}")
+        print(f"  {r['study']:<{width}}  {r['status']:<20} {detail}", file=_out())
     return 0
 
 
@@ -1181,7 +1211,7 @@ def cmd_config(args) -> int:
     if args.format == "json":
         emit_json(config.to_dict())
     else:
-        print(to_toml(config), end="")
+        print(to_toml(config), end="", file=_out())
     return 0
 
 
@@ -1197,12 +1227,15 @@ def _show_derived(config: AreciboConfig, fmt: str) -> int:
     if fmt == "json":
         emit_json(numbers)
         return 0
-    print(f"# derived numbers of {numbers['configuration']} ({numbers['n_elements']} elements per cable), SI units")
-    print(f"thermal_strain = {numbers['thermal_strain']:.6g}")
-    print(f"platform_inertia_kg_m2 = {numbers['platform_inertia_kg_m2']}")
+    print(
+        f"# derived numbers of {numbers['configuration']} ({numbers['n_elements']} elements per cable), SI units",
+        file=_out(),
+    )
+    print(f"thermal_strain = {numbers['thermal_strain']:.6g}", file=_out())
+    print(f"platform_inertia_kg_m2 = {numbers['platform_inertia_kg_m2']}", file=_out())
     for section in ("chains", "towers", "tiedowns"):
         for row in numbers[section]:
-            print(f"\n[[{section}]]")
+            print(f"\n[[{section}]]", file=_out())
             for key, value in row.items():
                 shown = (
                     f'"{value}"'
@@ -1211,7 +1244,7 @@ def _show_derived(config: AreciboConfig, fmt: str) -> int:
                         "[" + ", ".join(f"{v:.8g}" for v in value) + "]" if isinstance(value, list) else f"{value:.10g}"
                     )
                 )
-                print(f"{key} = {shown}")
+                print(f"{key} = {shown}", file=_out())
     return 0
 
 
@@ -1295,13 +1328,13 @@ def cmd_cache(args) -> int:
     for what, where, files, bound in stores:
         if args.action == "list":
             size = sum(f.stat().st_size for f in files)
-            print(f"{where}: {len(files)} stored {what}, {size / 1024:.1f} KiB{bound}")
+            print(f"{where}: {len(files)} stored {what}, {size / 1024:.1f} KiB{bound}", file=_out())
             for f in files[: args.limit] if args.limit else files:
-                print(f"  {f.name}  {f.stat().st_size} B")
+                print(f"  {f.name}  {f.stat().st_size} B", file=_out())
         else:
             for f in files:
                 f.unlink(missing_ok=True)
-            print(f"{where}: removed {len(files)} stored {what}")
+            print(f"{where}: removed {len(files)} stored {what}", file=_out())
     return 0
 
 
@@ -1696,8 +1729,11 @@ def main(argv: list[str] | None = None) -> int:
             # the default by what runs (a flag left out is the function's default, named here so the checks see it)
             args.integrator = FAILURE_INTEGRATOR if _failure_run(args) else DEFAULT_INTEGRATOR
         check_flags(args, parser)
-        code = args.func(args)
-        sys.stdout.flush()  # inside the boundary: a closed pipe shows here, not at interpreter exit
+        from arecibo_casadi.infra.process import answer_on_stdout
+
+        with answer_on_stdout():  # a solver's own printing goes to stderr: stdout is the answer alone
+            code = args.func(args)
+            _out().flush()  # inside the boundary: a closed pipe shows here, not at interpreter exit
         return code
     except (Interrupted, SweepInterrupted, WriteInterrupted) as exc:
         print(f"arecibo: {exc}", file=sys.stderr)

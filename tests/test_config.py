@@ -173,3 +173,63 @@ def test_every_integer_field_takes_a_whole_float_from_a_table():
     assert cfg.network.tiedowns_per_corner == 2 and isinstance(cfg.network.tiedowns_per_corner, int)
     with pytest.raises(ConfigError, match="platform.mas_kg"):
         from_dotted(original(), {"platform.mas_kg": 1.0})
+
+
+def _changed_in_every_section():
+    """A preset with one field changed in every section (read off the dataclasses, so a new section is covered)."""
+    import dataclasses
+
+    from arecibo_casadi.config.fields import sections
+
+    config = get_preset("as_observed_2020")
+    changed = {}
+    for head, cls in sections().items():
+        sub = getattr(config, head)
+        for f in dataclasses.fields(cls):
+            value = getattr(sub, f.name)
+            if isinstance(value, float) and not isinstance(value, bool) and math.isfinite(value) and value > 0:
+                try:
+                    candidate = config.replace(**{f"{head}.{f.name}": value * 0.97})
+                except ConfigError:
+                    continue
+                config = candidate
+                changed[head] = f.name
+                break
+    assert set(changed) == set(sections()), changed
+    return config, changed
+
+
+def test_every_section_survives_toml_json_and_config_show(tmp_path, capsys):
+    """Issue 34 item 5: a configuration written by any writer (TOML, JSON, ``config show``; ``calibrate --out`` writes
+    ``to_toml``) reads back exactly,
+    with a field changed in every section (``[instruments]`` was lost before: a fitted dome read back as 0 kg)."""
+    import json
+
+    from arecibo_casadi.config.fields import AreciboConfig
+    from arecibo_casadi.config.files import load_config_file, to_toml
+
+    config, changed = _changed_in_every_section()
+    assert "instruments" in changed
+    (tmp_path / "c.toml").write_text(to_toml(config))
+    assert load_config_file(tmp_path / "c.toml")[0] == config
+    (tmp_path / "c.json").write_text(config.to_json())
+    assert load_config_file(tmp_path / "c.json")[0] == config
+    assert AreciboConfig.from_dict(json.loads(config.to_json())) == config
+    for fmt in ("toml", "json"):
+        assert main(["config", "show", "--config", str(tmp_path / "c.toml"), "--format", fmt]) == 0
+        (tmp_path / f"shown.{fmt}").write_text(capsys.readouterr().out)
+        assert load_config_file(tmp_path / f"shown.{fmt}")[0] == config, fmt
+
+
+def test_a_whole_configuration_missing_a_section_is_refused(tmp_path):
+    """A whole file (it has ``name``) without a section was written by a writer that lost it: refused, not read
+    with that section's defaults."""
+    from arecibo_casadi.config.files import load_config_file, to_toml
+
+    config, _ = _changed_in_every_section()
+    text = to_toml(config)
+    head, _, rest = text.partition("\n[instruments]\n")
+    tail = rest.split("\n[", 1)
+    (tmp_path / "old.toml").write_text(head + ("\n[" + tail[1] if len(tail) > 1 else "\n"))
+    with pytest.raises(ConfigError, match=r"\[instruments\] missing"):
+        load_config_file(tmp_path / "old.toml")

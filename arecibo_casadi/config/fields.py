@@ -15,6 +15,7 @@ the CasADi parameter vector (:mod:`arecibo_casadi.model.parameters`), so one bui
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import math
@@ -528,14 +529,7 @@ class AreciboConfig:
     gravity_m_s2: float = 9.81
 
     def __post_init__(self):
-        for name, cls in (
-            ("cables", CableConfig),
-            ("towers", TowerConfig),
-            ("platform", PlatformConfig),
-            ("aero", AeroConfig),
-            ("network", NetworkConfig),
-            ("instruments", InstrumentsConfig),
-        ):
+        for name, cls in sections().items():
             if not isinstance(getattr(self, name), cls):
                 raise ConfigError(name, type(getattr(self, name)).__name__, f"a {cls.__name__}")
         check_range("tower_radius_m", self.tower_radius_m, 0.0, 2000.0)
@@ -616,7 +610,7 @@ class AreciboConfig:
         valid = {f.name for f in dataclasses.fields(self)}
         for head, sub in nested.items():
             if head not in valid or not dataclasses.is_dataclass(getattr(self, head)):
-                raise ConfigError(head, head, "one of cables, towers, platform, aero, network, instruments")
+                raise ConfigError(head, head, "one of " + ", ".join(sections()))
             sub_obj = getattr(self, head)
             sub_valid = {f.name for f in dataclasses.fields(sub_obj)}
             for k in sub:
@@ -655,14 +649,7 @@ class AreciboConfig:
         if not isinstance(data, dict):
             raise ConfigError("config", type(data).__name__, "a mapping of configuration fields")
         data = dict(data)
-        subs = {
-            "cables": CableConfig,
-            "towers": TowerConfig,
-            "platform": PlatformConfig,
-            "aero": AeroConfig,
-            "network": NetworkConfig,
-            "instruments": InstrumentsConfig,
-        }
+        subs = sections()
         kwargs: dict = {}
         for key, value in data.items():
             if key in subs:
@@ -715,29 +702,44 @@ def flatten(d: dict, prefix: str = "") -> dict:
     return out
 
 
-#: the configuration fields at the top level (the others are under their section: ``platform.mass_kg``)
-TOP_LEVEL_CONFIG = {"n_elements", "tower_radius_m", "tower_top_z_m", "tower_top_model", "gravity_m_s2"}
+@functools.cache
+def sections() -> dict[str, type]:
+    """The configuration's sections, in order, by name (``{"cables": CableConfig, ...}``).
+
+    Read off :class:`AreciboConfig`'s own fields (each section is a field whose default is a dataclass), so that a
+    section added there reaches every reader and writer (files, JSON, the checks) with nothing else to edit.
+    """
+    return {
+        f.name: f.default_factory
+        for f in dataclasses.fields(AreciboConfig)
+        if f.default_factory is not dataclasses.MISSING and dataclasses.is_dataclass(f.default_factory)
+    }
 
 
+#: the configuration fields at the top level (the others are under their section: ``platform.mass_kg``); ``name``
+#: is not among them: it follows from the preset and the changes (:meth:`AreciboConfig.replace`)
+TOP_LEVEL_CONFIG = frozenset(
+    f.name for f in dataclasses.fields(AreciboConfig) if f.name != "name" and f.name not in sections()
+)
+
+
+@functools.cache
 def integer_fields() -> frozenset[str]:
     """The dotted names of the configuration's whole-number fields (annotated ``int``)."""
-    cfg = AreciboConfig()
-    names = set()
-    for f in dataclasses.fields(cfg):
-        sub = getattr(cfg, f.name)
-        if dataclasses.is_dataclass(sub):
-            names |= {f"{f.name}.{g.name}" for g in dataclasses.fields(sub) if g.type == "int"}
-        elif f.type == "int":
-            names.add(f.name)
+    names = {f.name for f in dataclasses.fields(AreciboConfig) if f.name in TOP_LEVEL_CONFIG and f.type == "int"}
+    for head, cls in sections().items():
+        names |= {f"{head}.{g.name}" for g in dataclasses.fields(cls) if g.type == "int"}
     return frozenset(names)
+
+
+@functools.cache
+def _config_columns() -> tuple[str, ...]:
+    names = sorted(TOP_LEVEL_CONFIG)
+    for head, cls in sections().items():
+        names += [f"{head}.{g.name}" for g in dataclasses.fields(cls)]
+    return tuple(names)
 
 
 def config_columns() -> list[str]:
     """Every configuration field a case table may set (dotted names)."""
-    cfg = AreciboConfig()
-    names = sorted(TOP_LEVEL_CONFIG)
-    for f in dataclasses.fields(cfg):
-        sub = getattr(cfg, f.name)
-        if dataclasses.is_dataclass(sub):
-            names += [f"{f.name}.{g.name}" for g in dataclasses.fields(sub)]
-    return names
+    return list(_config_columns())

@@ -22,11 +22,15 @@ from pathlib import Path
 
 import tomllib
 
-from arecibo_casadi.config.fields import AreciboConfig, TowerGeometry, config_columns, flatten, integer_fields
+from arecibo_casadi.config.fields import (
+    AreciboConfig,
+    TowerGeometry,
+    config_columns,
+    flatten,
+    integer_fields,
+    sections,
+)
 from arecibo_casadi.errors import ConfigError
-
-SECTIONS = ("cables", "towers", "platform", "aero", "network")
-
 
 def field_keys() -> list[str]:
     """Every dotted name :func:`from_dotted` sets (the configuration's fields, and ``towers.rigid``)."""
@@ -52,7 +56,23 @@ def _read(path: Path) -> dict:
 
 
 def _is_full(data: dict) -> bool:
-    return all(isinstance(data.get(s), dict) for s in SECTIONS) and "name" in data
+    """A whole configuration (``config show``, ``calibrate --out``) names itself; a user's partial file cannot
+    (``name`` follows from the preset and the changes), so ``name`` tells the two apart."""
+    return "name" in data
+
+
+def _check_full(data: dict, path: Path) -> None:
+    """A whole configuration has every section: one lacking a section was written by a writer that lost it (before
+    issue 34 the writers omitted ``[instruments]``), and reading it with that section's defaults would silently
+    change the telescope (a fitted dome weighing 0 kg)."""
+    missing = [s for s in sections() if not isinstance(data.get(s), dict)]
+    if missing:
+        raise ConfigError(
+            "--config",
+            str(path),
+            f"a whole configuration with every section; [{'], ['.join(missing)}] missing (write it again with "
+            "`arecibo config show --format toml`, or make the file a partial one: `preset = ...` and no `name`)",
+        )
 
 
 def load_config_file(path: str | Path) -> tuple[AreciboConfig | None, str | None, dict]:
@@ -67,6 +87,7 @@ def load_config_file(path: str | Path) -> tuple[AreciboConfig | None, str | None
     if isinstance(data.get("provenance"), dict) and isinstance(data["provenance"].get("config"), dict):
         return AreciboConfig.from_dict(data["provenance"]["config"]), None, {}
     if _is_full(data):
+        _check_full(data, path)
         return AreciboConfig.from_dict(data), None, {}
     preset = data.pop("preset", None)
     if preset is not None and not isinstance(preset, str):
@@ -148,7 +169,7 @@ def to_toml(config: AreciboConfig) -> str:
         if key == "name" or isinstance(value, dict):
             continue
         lines.append(f"{key} = {_toml_value(value)}")
-    for section in SECTIONS:
+    for section in sections():
         lines += ["", f"[{section}]"]
         for key, value in d[section].items():
             if key == "geometry" or value is None:  # TOML has no null: an absent optional field is None

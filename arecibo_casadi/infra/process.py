@@ -1,8 +1,11 @@
-"""Process helpers: whether a process lives, and this process's peak memory."""
+"""Process helpers: whether a process lives, this process's peak memory, standard output kept for the answer."""
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
+import sys
 
 
 def pid_alive(pid: int) -> bool:
@@ -28,3 +31,60 @@ def peak_rss_mb() -> float | None:
     except OSError:
         pass
     return None
+
+
+#: the real standard output while :func:`answer_on_stdout` holds it (None: ``sys.stdout`` is the answer's stream)
+_answer: io.TextIOWrapper | None = None
+
+
+def answer():
+    """Where a command writes its answer (a table, a JSON object): the real standard output, also while
+    :func:`answer_on_stdout` sends everything else to standard error."""
+    return _answer if _answer is not None else sys.stdout
+
+
+@contextlib.contextmanager
+def answer_on_stdout():
+    """Keep standard output for the answer (issue 38 item 1: ``--json`` is strict JSON whatever a solver prints).
+
+    Inside, whatever is not written to :func:`answer` goes to standard error: what a C library writes to file
+    descriptor 1 (OSQP's "Polishing not needed") and what reaches ``sys.stdout`` (CasADi prints its plugins'
+    output, IPOPT's banner or a CVODES warning, through Python's ``sys.stdout``; a study's progress lines).
+    Does nothing where ``sys.stdout`` is not file descriptor 1 (a test capturing it, an embedding program).
+    """
+    global _answer
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):
+        fd = None
+    if fd != 1 or _answer is not None:
+        yield
+        return
+    sys.stdout.flush()
+    saved = os.dup(1)
+    old = sys.stdout
+    _answer = io.TextIOWrapper(
+        io.BufferedWriter(io.FileIO(saved, "w", closefd=False)),
+        encoding=old.encoding,
+        errors=old.errors,
+        line_buffering=old.line_buffering,
+    )
+    os.dup2(2, 1)
+    sys.stdout = sys.stderr
+    flushed = False
+    try:
+        yield
+        _answer.flush()  # inside: a closed pipe raises here, for the caller's handler
+        flushed = True
+    finally:
+        answer_stream, _answer = _answer, None
+        sys.stdout = old
+        os.dup2(saved, 1)
+        if flushed:
+            answer_stream.detach().detach().close()
+            os.close(saved)
+        else:
+            # the answer could not be written (a closed pipe): what it still holds goes nowhere, at exit too
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, saved)
+            os.close(devnull)
