@@ -50,21 +50,22 @@ def answer_on_stdout():
     Inside, whatever is not written to :func:`answer` goes to standard error: what a C library writes to file
     descriptor 1 (OSQP's "Polishing not needed") and what reaches ``sys.stdout`` (CasADi prints its plugins'
     output, IPOPT's banner or a CVODES warning, through Python's ``sys.stdout``; a study's progress lines).
-    Does nothing where ``sys.stdout`` is not file descriptor 1 (a test capturing it, an embedding program).
+    Does nothing where ``sys.stdout`` has no file descriptor (a test capturing it in memory, an embedding program).
     """
     global _answer
     try:
         fd = sys.stdout.fileno()
     except (AttributeError, OSError, ValueError):
         fd = None
-    if fd != 1 or _answer is not None:
+    if fd is None or _answer is not None:
         yield
         return
     sys.stdout.flush()
-    saved = os.dup(1)
+    saved_1 = os.dup(1)
+    answer_fd = os.dup(fd)  # fd is 1 but where a caller (pytest's capfd) points sys.stdout at another file
     old = sys.stdout
     _answer = io.TextIOWrapper(
-        io.BufferedWriter(io.FileIO(saved, "w", closefd=False)),
+        io.BufferedWriter(io.FileIO(answer_fd, "w", closefd=False)),
         encoding=old.encoding,
         errors=old.errors,
         line_buffering=old.line_buffering,
@@ -78,13 +79,24 @@ def answer_on_stdout():
         flushed = True
     finally:
         answer_stream, _answer = _answer, None
+        _flush_c_stdio()  # what a C library still buffers for fd 1 is chatter: out before fd 1 is the answer's again
         sys.stdout = old
-        os.dup2(saved, 1)
+        os.dup2(saved_1, 1)
+        os.close(saved_1)
         if flushed:
             answer_stream.detach().detach().close()
-            os.close(saved)
+            os.close(answer_fd)
         else:
             # the answer could not be written (a closed pipe): what it still holds goes nowhere, at exit too
             devnull = os.open(os.devnull, os.O_WRONLY)
-            os.dup2(devnull, saved)
+            os.dup2(devnull, answer_fd)
             os.close(devnull)
+
+
+def _flush_c_stdio() -> None:
+    try:
+        import ctypes
+
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError):  # no C library to ask (not POSIX): nothing of it buffered either
+        pass
