@@ -146,6 +146,19 @@ def _network_arguments(parser: argparse.ArgumentParser) -> None:
     )
     n.add_argument("--tiedown-tension", type=float, metavar="N", help="jack tension per tiedown (115650)")
     n.add_argument(
+        "--jack-set-mass",
+        type=float,
+        metavar="KG",
+        help="the platform mass at which locked or height-holding jacks were set (default: the platform's mass, so "
+        "that a changed --platform-mass sets them again; give the old mass to keep them as they were)",
+    )
+    n.add_argument(
+        "--height-target",
+        type=float,
+        metavar="M",
+        help="the centre-of-mass height that --tiedowns height holds (default: where its jacks were set)",
+    )
+    n.add_argument(
         "--temperature-change", type=float, metavar="K", help="uniform temperature change of the cables (0; -60..60)"
     )
     n.add_argument("--backstay-expansion", action="store_true", help="the backstays expand too (tower tops lean in)")
@@ -211,6 +224,8 @@ def config_from_args(args: argparse.Namespace) -> AreciboConfig:
         "tiedowns": "network.tiedowns",
         "tiedown_tension": "network.tiedown_tension_n",
         "temperature_change": "network.temperature_change_k",
+        "jack_set_mass": "network.jack_set_mass_kg",
+        "height_target": "network.height_target_z_m",
         "azimuth_deg": "instruments.azimuth_deg",
         "zenith_deg": "instruments.dome_zenith_deg",
         "carriage_zenith_deg": "instruments.carriage_zenith_deg",
@@ -345,7 +360,21 @@ def _refuse_tiedown_tension(args):
 
 
 def _refuse_expansion(args):
-    return None if args.temperature_change else "there is no temperature change: give --temperature-change"
+    if args.temperature_change is None:
+        return "there is no temperature change: give --temperature-change"
+    return None if args.temperature_change else "the temperature change is 0: nothing expands"
+
+
+def _refuse_jack_set_mass(args):
+    mode = _tiedown_mode(args)
+    if mode in ("locked", "height"):
+        return None
+    return f"only locked or height-holding jacks are set at a mass (the tiedowns are '{mode}'): give --tiedowns locked or height"
+
+
+def _refuse_height_target(args):
+    mode = _tiedown_mode(args)
+    return None if mode == "height" else f"only --tiedowns height holds a height (the tiedowns are '{mode}')"
 
 
 def _refuse_backstays(args):
@@ -383,6 +412,8 @@ CONFIG_REFUSALS = {
     "tiedown_tension": _refuse_removed_tiedowns,
     "backstay_expansion": _refuse_expansion,
     "tower_expansion": _refuse_expansion,
+    "jack_set_mass": _refuse_jack_set_mass,
+    "height_target": _refuse_height_target,
 }
 
 #: subcommand -> {flag dest: function(args) -> reason the flag would do nothing here, or None}
@@ -450,6 +481,8 @@ REFUSALS = {
     },
     "calibrate": {
         "cable_drag_law": lambda a: "a calibration fits the static equilibrium without wind: cable drag does nothing",
+        "jack_set_mass": lambda a: "a calibration takes constant tiedowns or none: no jack is locked or holds a height",
+        "height_target": lambda a: "a calibration takes constant tiedowns or none: no jack is locked or holds a height",
         "cable_damping_law": _refuse_damping_at_rest,
     },
     "optimise": {
@@ -540,7 +573,13 @@ def _print_equilibrium_table(s: dict) -> None:
     worst = s["max_utilisation"]
     rows += [("max utilisation", f"{worst['utilisation']:.4f} ({worst['cable']})")]
     if s.get("jack_tension_n") is not None:
-        rows += [("jack tension per tiedown [N]", f"{s['jack_tension_n']:.5e}")]
+        locked = s.get("provenance", {}).get("config", {}).get("network", {}).get("tiedowns") == "locked"
+        rows += [("jack tension per tiedown, as set [N]", f"{s['jack_tension_n']:.5e}")]
+        if s.get("jack_set_mass_kg") is not None:
+            rows += [("jacks set at platform mass [kg]", f"{s['jack_set_mass_kg']:.6g}")]
+        if s.get("jack_load_n") is not None and locked:
+            loads = ", ".join(f"{x:.5e}" for x in s["jack_load_n"])
+            rows += [("tension at the jacks, per tiedown T1..T3 [N]", f"[{loads}]")]
     if s.get("height_target_z_m") is not None:
         rows += [("height the jacks hold (CM z) [m]", f"{s['height_target_z_m']:.4f}")]
     rows += [

@@ -76,8 +76,11 @@ class Equilibrium:
     tiedown_tension_n: np.ndarray | None = None
     #: the parameter vector the equilibrium holds at (the 'height' mode's jack tension solved into it)
     parameters: np.ndarray | None = None
-    #: tension of one tiedown at its jack (N): the set value, or the 'height' mode's solution; None without tiedowns
+    #: tension of one tiedown at its jack as set (N): the set value, or the 'height' mode's solution; locked jacks
+    #: carry ``jack_load_n`` instead; None without tiedowns
     jack_tension_n: float | None = None
+    #: (tiedown groups,) the tension one tiedown of each corner carries at its jack, N (:func:`jack_loads_n`)
+    jack_load_n: np.ndarray | None = None
     #: the feed (the dome's point on the rail), inertial, m; its focus error (m, + too high), pointing error
     #: (rad) and offset from the commanded point (m, 3) (docs/model.md N40)
     feed_position_m: np.ndarray | None = None
@@ -89,6 +92,15 @@ class Equilibrium:
     def state(self) -> np.ndarray:
         """Full state x = [q; 0]."""
         return np.concatenate([self.q, np.zeros_like(self.q)])
+
+    @property
+    def jack_set_mass_kg(self) -> float | None:
+        """The platform mass at which the jacks were set (locked lengths, the held height), kg; None without
+        tiedowns or for constant jacks. ``network.jack_set_mass_kg``, by default the configuration's own mass."""
+        net = self.config.network
+        if self.jack_tension_n is None or net.tiedowns not in ("locked", "height"):
+            return None
+        return self.config.platform.mass_kg if net.jack_set_mass_kg is None else net.jack_set_mass_kg
 
     @property
     def depth_below_tower_tops_m(self) -> float:
@@ -202,6 +214,9 @@ class Equilibrium:
             "max_utilisation": self.max_utilisation,
             "tiedown_tension_n": None if self.tiedown_tension_n is None else self.tiedown_tension_n.tolist(),
             "jack_tension_n": self.jack_tension_n,
+            "jack_load_n": None if self.jack_load_n is None else self.jack_load_n.tolist(),
+            # the state the jacks were set in (locked lengths, the held height): its mass, resolved
+            "jack_set_mass_kg": self.jack_set_mass_kg,
             "azimuth_deg": self.config.instruments.azimuth_deg,
             "zenith_deg": self.config.instruments.dome_zenith_deg,
             "feed_position_m": self.feed_position_m.tolist(),
@@ -615,8 +630,39 @@ def solve_equilibrium(
     elapsed = time.perf_counter() - t0
     result = _make_result(config, wind, system, q, p, res, iters, elapsed, reference, method, cont_steps)
     result = dataclasses.replace(result, parameters=p, jack_tension_n=jack)
+    if jack is not None:
+        result = dataclasses.replace(result, jack_load_n=jack_loads_n(result))
     result.extras["tolerance"] = tol
     return result
+
+
+def jack_loads_n(eq: Equilibrium) -> np.ndarray:
+    """The tension one tiedown carries at its jack, per corner group, N (issue 38 item 2).
+
+    The tiedown's force on the platform (its top tension ``eq.tiedown_tension_n`` along the chord plus half its
+    weight, docs/model.md N28) less the whole weight W of the cable: at the anchor the tension is
+    ``|F_top - W e_z|``. With the chord's unit vector e (corner to anchor), c = -e_z and the top tension T, the
+    tension along the chord is s = -W c / 2 + sqrt(T^2 - W^2 (1 - c^2) / 4), and the anchor's ``sqrt(T^2 - 2 s W c)``.
+    Constant and height jacks carry their set (or solved) tension exactly; locked jacks whatever the network puts
+    on them, which is what the record's load cells read.
+    """
+    config = eq.config
+    tds = derive(config).tiedowns
+    locked = config.network.tiedowns == "locked"
+    lengths = locked_tiedown_lengths(config) if locked else None
+    rot = np.array(rotation_matrix(*eq.euler_rad), dtype=float)
+    r = config.platform.attach_radius_m
+    out = []
+    for k, td in enumerate(tds):
+        corner = eq.cm_position_m + rot @ attachment_body_m(r, body_offset_m(config), td.attach_unit)
+        d = np.asarray(td.anchor_m) - corner
+        chord = float(np.linalg.norm(d))
+        c = -d[2] / chord
+        weight = td.weight_per_length_n_per_m * (lengths[k] if locked else chord)
+        top = float(eq.tiedown_tension_n[k])
+        s = -0.5 * weight * c + math.sqrt(max(top**2 - 0.25 * weight**2 * (1.0 - c**2), 0.0))
+        out.append(math.sqrt(max(top**2 - 2.0 * s * weight * c, 0.0)) / td.count)
+    return np.array(out)
 
 
 def equilibrium_parameters(equilibrium: Equilibrium) -> np.ndarray:

@@ -59,6 +59,8 @@ CONFIG_FLAGS = {
     "--wind-direction": (["--wind-speed", "5"], "30"),
     "--tiedowns": ([], "constant"),
     "--tiedown-tension": (["--tiedowns", "constant"], "100000"),
+    "--jack-set-mass": (["--preset", "upgraded_as_built", "--tiedowns", "locked"], "700000"),
+    "--height-target": (["--preset", "upgraded_as_built", "--tiedowns", "height"], "149"),
     "--temperature-change": ([], "10"),
     "--backstay-expansion": (["--temperature-change", "10"], None),
     "--tower-expansion": (["--temperature-change", "10"], None),
@@ -141,8 +143,12 @@ FLAGS = {
         **{
             f: (*v, "call")
             for f, v in CONFIG_FLAGS.items()
-            if f not in ("--wind-speed", "--wind-direction", "--cable-drag-law", "--cable-damping-law")
+            if f
+            not in ("--wind-speed", "--wind-direction", "--cable-drag-law", "--cable-damping-law")
+            + ("--jack-set-mass", "--height-target")
         },
+        "--jack-set-mass": ([], "7e5", "refused"),
+        "--height-target": ([], "149", "refused"),
         "--cable-drag-law": ([], "cross_flow", "refused"),
         "--cable-damping-law": ([], "material", "refused"),
         "--json": ([], None, "output"),
@@ -196,6 +202,10 @@ REFUSED = [
             (["--tiedown-tension", "1e5"], "--tiedown-tension"),
             (["--tiedown-tension", "1e5", "--tiedowns", "height"], "--tiedown-tension"),
             (["--backstay-expansion"], "--backstay-expansion"),
+            (["--backstay-expansion", "--temperature-change", "0"], "--backstay-expansion"),
+            (["--jack-set-mass", "7e5"], "--jack-set-mass"),
+            (["--jack-set-mass", "7e5", "--preset", "upgraded_as_built", "--tiedowns", "constant"], "--jack-set-mass"),
+            (["--height-target", "149", "--preset", "upgraded_as_built", "--tiedowns", "locked"], "--height-target"),
             (["--tower-expansion"], "--tower-expansion"),
         )
     ),
@@ -285,6 +295,8 @@ REFUSED = [
     ("optimise", ["--attach-radius", "50"], "--attach-radius"),
     ("calibrate", ["--cable-drag-law", "cross_flow"], "--cable-drag-law"),
     ("calibrate", ["--cable-damping-law", "material"], "--cable-damping-law"),
+    ("calibrate", ["--jack-set-mass", "7e5"], "--jack-set-mass"),
+    ("calibrate", ["--height-target", "149"], "--height-target"),
 ]
 
 

@@ -171,3 +171,29 @@ def test_simulate_stays_the_function_when_its_subpackage_is_imported_and_loads_o
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split("\n")
     assert out[0] == "False" and out[1] == "True simulate True Simulation"
+
+
+def test_locked_jacks_keep_their_set_mass_and_report_what_they_carry(capsys):
+    """Issue 38 item 2: the mass at which the jacks were locked is a flag and is printed, with the tension at the
+    jacks. Constant jacks carry their set tension exactly; locked jacks at their set state carry it within the
+    lengths' 1e-4 contraction rule; locked at 815 t and loaded with 800 t, they carry more than re-set ones."""
+    from arecibo_casadi import get_preset, solve_equilibrium
+
+    locked = get_preset("as_observed_2020").replace(**{"network.tiedowns": "locked"})
+    constant = solve_equilibrium(locked.replace(**{"network.tiedowns": "constant"}))
+    assert constant.jack_load_n == pytest.approx(constant.jack_tension_n, rel=1e-12)
+    assert constant.jack_set_mass_kg is None
+    at_set = solve_equilibrium(locked)
+    assert at_set.jack_load_n == pytest.approx(locked.network.tiedown_tension_n, rel=1e-4)
+    reset = solve_equilibrium(locked.replace(**{"platform.mass_kg": 8e5}))
+    kept = solve_equilibrium(locked.replace(**{"platform.mass_kg": 8e5, "network.jack_set_mass_kg": 815e3}))
+    assert reset.jack_set_mass_kg == 8e5 and kept.jack_set_mass_kg == 815e3
+    assert min(kept.jack_load_n) > 1.1 * max(reset.jack_load_n)
+    argv = ["equilibrium", "--preset", "as_observed_2020", "--tiedowns", "locked", "--platform-mass", "8e5"]
+    assert cli.main([*argv, "--jack-set-mass", "815000"]) == 0
+    out = capsys.readouterr().out
+    assert "jacks set at platform mass [kg]               815000" in out
+    assert f"{kept.jack_load_n[0]:.5e}" in out
+    assert cli.main([*argv, "--jack-set-mass", "815000", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["jack_set_mass_kg"] == 815e3 and data["jack_load_n"] == pytest.approx(kept.jack_load_n.tolist())
