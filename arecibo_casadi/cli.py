@@ -369,7 +369,10 @@ def _refuse_jack_set_mass(args):
     mode = _tiedown_mode(args)
     if mode in ("locked", "height"):
         return None
-    return f"only locked or height-holding jacks are set at a mass (the tiedowns are '{mode}'): give --tiedowns locked or height"
+    return (
+        f"only locked or height-holding jacks are set at a mass (the tiedowns are '{mode}'): "
+        "give --tiedowns locked or height"
+    )
 
 
 def _refuse_height_target(args):
@@ -728,6 +731,11 @@ def cmd_modal(args) -> int:
     fallback = False
     modal = modal_analysis(config, _wind(args), damped=not args.undamped, progress=estimate.time_s > 10)
     table = modal.table.head(args.modes)
+    if args.modes > len(modal.table):  # issue 38 item 9: said, not quietly cut
+        print(
+            f"arecibo: note: --modes {args.modes} asks for more modes than the model has: all {len(modal.table)} shown",
+            file=sys.stderr,
+        )
     if out is not None:
         from arecibo_casadi.report.folders import file_done
         from arecibo_casadi.report.plotting import plot_mode_shapes
@@ -1761,7 +1769,10 @@ def main(argv: list[str] | None = None) -> int:
         # a Ctrl-C anywhere in the command is recorded, so that an exception CasADi made of it is known as one
         signal.signal(signal.SIGINT, recording_handler)
     try:
+        if argv[:1] == ["--version"] and len(argv) > 1:
+            parser.error(f"--version takes nothing after it (got {' '.join(argv[1:])!r})")
         args = parser.parse_args(argv)
+        _refuse_repeated_flags(parser, argv, args)
         if getattr(args, "command", None) == "simulate" and args.integrator is None:
             from arecibo_casadi.simulate.integrators import DEFAULT_INTEGRATOR, FAILURE_INTEGRATOR
 
@@ -1810,6 +1821,38 @@ def main(argv: list[str] | None = None) -> int:
         if pending():
             return _interrupted()
         raise
+
+
+def _refuse_repeated_flags(parser: argparse.ArgumentParser, argv: list[str], args) -> None:
+    """A single-valued flag given twice (argparse keeps the last: ``--preset original --preset upgraded``), or a
+    repeatable one with one value twice, is refused naming the flag (issue 38 item 4)."""
+    command = getattr(args, "command", None)
+    subparsers = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    if command is None or not subparsers:
+        return
+    sub = subparsers[0].choices[command]
+    nested = getattr(args, "target", None)  # `optimise attachment`, `config show`: their own parser
+    for a in sub._actions:
+        if isinstance(a, argparse._SubParsersAction) and nested in a.choices:
+            sub = a.choices[nested]
+    for action in sub._actions:
+        longs = [o for o in action.option_strings if o.startswith("-")]
+        if not longs or isinstance(action, (argparse._HelpAction, argparse._VersionAction)):
+            continue
+        if isinstance(action, argparse._AppendAction):
+            values = [str(v) for v in (getattr(args, action.dest, None) or [])]
+            twice = sorted({v for v in values if values.count(v) > 1})
+            if twice:
+                raise ConfigError(
+                    longs[-1],
+                    twice[0],
+                    "each value once",
+                    message=f"{longs[-1]} {twice[0]} is given twice: give it once",
+                )
+            continue
+        uses = [w for w in argv if w in longs or any(w.startswith(o + "=") for o in longs if o.startswith("--"))]
+        if len(uses) > 1:
+            raise ConfigError(longs[-1], uses, "once", message=f"{longs[-1]} is given {len(uses)} times: give it once")
 
 
 def _interrupted() -> int:

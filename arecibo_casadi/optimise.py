@@ -268,6 +268,49 @@ def _constraint_bounds(nq: int, nd: int, n_tensions: int) -> tuple[list, list]:
     return lbg, ubg
 
 
+def _check_bounds_stand(config: AreciboConfig, problem: AttachmentProblem) -> None:
+    """ConfigError if the platform has no static equilibrium at a radius bound (issue 38 item 5: an upper bound at
+    the tower radius made IPOPT meet NaN and end in a broken sentence): checked by the rootfinder, before IPOPT."""
+    for bound in problem.radius_bounds_m:
+        try:
+            solve_equilibrium(config.replace(**{"platform.attach_radius_m": bound}))
+        except (ConvergenceError, ConfigError) as exc:
+            raise ConfigError(
+                "radius_bounds_m",
+                problem.radius_bounds_m,
+                f"radii at which the platform stands (no static equilibrium at {bound:g} m: {exc})",
+            ) from None
+
+
+#: radii sampled across the bounds to say that a tension limit cannot be met
+FEASIBILITY_SAMPLES = 9
+
+
+def _check_feasible_tension(config: AreciboConfig, problem: AttachmentProblem, strengths) -> None:
+    """After IPOPT failed: ConfigError "infeasible" with the numbers if every radius sampled across the bounds
+    carries more than the allowed tension per real cable already at rest (wind only adds drag)."""
+    allowed = float(np.min(strengths)) / problem.safety_factor
+    least, where = math.inf, math.nan
+    for r in np.linspace(*problem.radius_bounds_m, FEASIBILITY_SAMPLES):
+        try:
+            worst = solve_equilibrium(config.replace(**{"platform.attach_radius_m": float(r)})).max_tension_per_cable_n
+        except ConvergenceError:
+            return
+        if worst < least:
+            least, where = worst, float(r)
+        if worst <= allowed:
+            return
+    lo, hi = problem.radius_bounds_m
+    raise ConfigError(
+        "safety_factor",
+        problem.safety_factor,
+        "a tension limit some radius meets",
+        message=f"infeasible: safety factor {problem.safety_factor:g} allows {allowed:.4g} N per real cable (breaking "
+        f"strength {float(np.min(strengths)):.4g} N), but at rest the least largest tension over {FEASIBILITY_SAMPLES} "
+        f"radii in [{lo:g}, {hi:g}] m is {least:.4g} N (at {where:g} m)",
+    )
+
+
 def _failure(sol, stats, lbg, ubg, nq: int, nd: int, n_tensions: int, rows, problem, strengths, initial_radius_m):
     """The ConvergenceError of an attachment programme IPOPT did not solve, naming the constraints violated at its
     last iterate (or, where none is finite there, what the start breaks)."""
@@ -323,6 +366,7 @@ def optimise_attachment(
         )
     if not (lo <= initial_radius_m <= hi):
         raise ConfigError("initial_radius_m", initial_radius_m, f"within radius_bounds_m {problem.radius_bounds_m}")
+    _check_bounds_stand(config, problem)
     t_start = time.perf_counter()
     if references is None:
         references = reference_values(config, problem)
@@ -361,6 +405,7 @@ def optimise_attachment(
     stats = solver.stats()
     status = stats.get("return_status", "")
     if not stats.get("success", False):
+        _check_feasible_tension(config, problem, strengths)
         raise _failure(sol, stats, lbg, ubg, nq, nd, n_tensions, rows, problem, strengths, initial_radius_m)
     radius = float(sol["x"][0])
     # every figure of the optimum is recomputed by the rootfinder: an independent check of the NLP's equilibria

@@ -8,7 +8,7 @@ import pytest
 
 from arecibo_casadi import original
 from arecibo_casadi.cli import main
-from arecibo_casadi.errors import ConfigError, ConvergenceError
+from arecibo_casadi.errors import ConfigError
 from arecibo_casadi.optimise import (
     AttachmentProblem,
     evaluate,
@@ -84,9 +84,10 @@ def test_tension_constraint_bounds_the_radius(refs):
 
 
 def test_infeasible_design_raises_with_diagnostics(refs):
-    with pytest.raises(ConvergenceError) as info:
+    """A tension limit that no radius meets is bad input, said as infeasible with the numbers (issue 38 item 5)."""
+    with pytest.raises(ConfigError, match="infeasible: safety factor 2 allows 2.322e") as info:
         optimise_attachment(original(), AttachmentProblem(safety_factor=2.0), references=refs)
-    assert "Infeasible" in str(info.value) or "iterations" in str(info.value)
+    assert "least largest tension" in str(info.value)
 
 
 @pytest.mark.parametrize(
@@ -138,3 +139,16 @@ def test_the_turbulent_optimum_is_the_best_of_a_grid_and_its_reference_scores_tw
     assert objective(38.01) == pytest.approx(1.25, rel=1e-12)
     assert 15.0 <= best["attach_radius_m"] <= 55.0
     assert best["objective"] <= min(objective(r) for r in np.linspace(15.0, 55.0, 9)) + 1e-9
+
+
+def test_a_bound_where_no_equilibrium_stands_and_an_infeasible_limit_are_refused_with_their_numbers(capsys):
+    """Issue 38 item 5: an upper bound at the tower radius (IPOPT met NaN) is refused before IPOPT by the
+    rootfinder; a safety factor no radius meets is 'infeasible' with the allowed and the least tension; exit 2."""
+    from arecibo_casadi.cli import main
+
+    assert main(["optimise", "attachment", "--elements", "2", "--max-radius", "213"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "no static equilibrium at 213 m" in err and len(err.splitlines()) == 1, err
+    assert main(["optimise", "attachment", "--elements", "2", "--safety-factor", "100"]) == 2
+    err = capsys.readouterr().err
+    assert "infeasible: safety factor 100 allows 4.644e+04 N" in err and "nan" not in err, err

@@ -25,7 +25,10 @@ COMMANDS = {
     "settle": ["settle", "--elements", "2", "--duration", "10", "--json"],
     "optimise": ["optimise", "attachment", "--elements", "2", "--json"],
     "failure": ["simulate", *SHORT, "--break-cable", "T3:main:1@0.2", "--json"],
-    **{f"controller-{c}": ["simulate", *OBSERVED, "--duration", "20", "--controller", c, "--json"] for c in ("tietrk", "mpc")},
+    **{
+        f"controller-{c}": ["simulate", *OBSERVED, "--duration", "20", "--controller", c, "--json"]
+        for c in ("tietrk", "mpc")
+    },
 }
 
 

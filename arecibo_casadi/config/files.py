@@ -32,6 +32,7 @@ from arecibo_casadi.config.fields import (
 )
 from arecibo_casadi.errors import ConfigError
 
+
 def field_keys() -> list[str]:
     """Every dotted name :func:`from_dotted` sets (the configuration's fields, and ``towers.rigid``)."""
     return sorted(set(config_columns()) | {"towers.rigid"})
