@@ -1840,6 +1840,8 @@ def _refuse_repeated_flags(parser: argparse.ArgumentParser, argv: list[str], arg
         if not longs or isinstance(action, (argparse._HelpAction, argparse._VersionAction)):
             continue
         if isinstance(action, argparse._AppendAction):
+            if action.dest == "socket_slip":  # a slip has no count: two equal slips are two cables slipping
+                continue
             values = [str(v) for v in (getattr(args, action.dest, None) or [])]
             twice = sorted({v for v in values if values.count(v) > 1})
             if twice:

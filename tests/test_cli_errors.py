@@ -178,8 +178,12 @@ def test_exit_3_no_equilibrium(monkeypatch, capsys):
     assert "residual_norm=5.000e-01" in _one_line(capsys.readouterr().err)
 
 
-def test_exit_3_ipopt_finds_no_optimum(capsys):
-    """Safety factor 2 is infeasible for the original (it runs at 1.49 at rest): IPOPT's status is printed."""
+def test_exit_3_ipopt_finds_no_optimum(monkeypatch, capsys):
+    """Safety factor 2 is infeasible for the original (it runs at 1.49 at rest): with the infeasibility diagnosis
+    (exit 2, issue 38 item 5) taken out, IPOPT's own failure is exit 3 with its status printed."""
+    from arecibo_casadi import optimise
+
+    monkeypatch.setattr(optimise, "_check_feasible_tension", lambda *a: None)
     assert cli.main(["optimise", "attachment", "--safety-factor", "2"]) == 3
     assert "IPOPT" in _one_line(capsys.readouterr().err)
 
@@ -470,13 +474,26 @@ def test_a_repeated_flag_or_value_is_refused_in_one_line(capsys, argv, named):
 
 
 def test_a_repeated_removal_or_break_is_refused_on_every_face():
-    """The same rule in the configuration (files, case tables, the API) and in simulate_failure's events."""
+    """The same rule where text becomes a configuration (files, case tables, JSON: ``from_dotted``) and in
+    simulate_failure's events."""
     from arecibo_casadi import ConfigError, original
+    from arecibo_casadi.config.files import from_dotted
     from arecibo_casadi.simulate.failure import CableBreak, simulate_failure
 
     with pytest.raises(ConfigError, match="each removal once"):
-        original().replace(**{"network.removed": ("T3:aux:1", "T3:aux:1")})
-    assert original().replace(**{"network.removed": ("T3:main:2",)}).network.removed == ("T3:main:2",)
+        from_dotted(original(), {"network.removed": ["T3:main:1", "T3:main:1"]})
+    with pytest.raises(ConfigError, match="each removal once"):
+        from_dotted(original(), {"network.removed": "T3:main:1; T3:main:1"})  # a case table's cell
+    assert from_dotted(original(), {"network.removed": ["T3:main:2"]}).network.removed == ("T3:main:2",)
     twice = [CableBreak.parse("T3:main:1@1"), CableBreak.parse("T3:main:1@1")]
-    with pytest.raises(ConfigError, match="each event once"):
+    with pytest.raises(ConfigError, match="each break once"):
         simulate_failure(original(), breaks=twice, duration_s=2.0)
+
+
+def test_modal_more_modes_than_exist_is_said(capsys):
+    """Issue 38 item 9: ``--modes`` above what the model has shows them all and says so (it was quiet)."""
+    from arecibo_casadi.cli import main
+
+    assert main(["modal", "--elements", "2", "--modes", "1000"]) == 0
+    captured = capsys.readouterr()
+    assert "asks for more modes than the model has: all 15 shown" in captured.err

@@ -334,6 +334,26 @@ def _canonical(obj):
     return obj
 
 
+def _argv(*parts: list[str]) -> list[str]:
+    """The parts' arguments in order, a flag given again in a later part replacing the earlier (the CLI refuses a
+    flag given twice, issue 38 item 4: a test's --duration replaces its base's)."""
+    out: list[str] = []
+    for part in parts:
+        later = {w for w in part if w.startswith("--")}
+        kept: list[str] = []
+        skip = False
+        for i, w in enumerate(out):
+            if skip:
+                skip = False
+                continue
+            if w in later:
+                skip = i + 1 < len(out) and not out[i + 1].startswith("--")
+                continue
+            kept.append(w)
+        out = kept + list(part)
+    return out
+
+
 def _record(monkeypatch, command: str, argv: list[str]):
     import importlib
 
@@ -367,8 +387,8 @@ def test_every_flag_has_an_entry():
 )
 def test_flag_reaches_the_computation(monkeypatch, command, flag):
     needs, value, _ = FLAGS[command][flag]
-    base = BASE[command] + needs
-    given = base + [flag] + ([] if value is None else [value])
+    base = _argv(BASE[command], needs)
+    given = _argv(base, [flag] + ([] if value is None else [value]))
     assert _record(monkeypatch, command, given) != _record(monkeypatch, command, base), f"{command} {flag}"
 
 
@@ -393,9 +413,9 @@ def test_refused_flags_are_listed(command, flag):
 )
 def test_force_lets_a_run_over_the_limits_through(monkeypatch, capsys, command, flag):
     needs, _, _ = FLAGS[command][flag]
-    assert cli.main(BASE[command] + needs) == 2
+    assert cli.main(_argv(BASE[command], needs)) == 2
     assert "over the limits" in capsys.readouterr().err
-    _record(monkeypatch, command, BASE[command] + needs + [flag])  # reaches the computation
+    _record(monkeypatch, command, _argv(BASE[command], needs, [flag]))  # reaches the computation
 
 
 def test_json_is_strict_and_carries_provenance_and_warnings(capsys):

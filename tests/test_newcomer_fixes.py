@@ -338,7 +338,7 @@ def test_issue24_height_mode_failure_run_holds_still_without_a_break():
 
 
 def test_item18_optimise_says_what_is_infeasible_and_warns_at_a_bound(capsys):
-    assert cli.main(["optimise", "attachment", "--safety-factor", "100"]) == 3
-    assert "tension limit" in capsys.readouterr().err
+    assert cli.main(["optimise", "attachment", "--safety-factor", "100"]) == 2  # issue 38 item 5: bad input
+    assert "infeasible: safety factor 100 allows" in capsys.readouterr().err
     assert cli.main(["optimise", "attachment", "--max-radius", "39", "--json"]) == 0
     assert "upper bound" in json.loads(capsys.readouterr().out)["warnings"][0]

@@ -412,11 +412,6 @@ class NetworkConfig:
         object.__setattr__(self, "removed", tuple(model_cable_name(r, self.layout) for r in self.removed))
         for r in self.removed:
             parse_removal(r)
-        twice = sorted({r for r in self.removed if self.removed.count(r) > 1})
-        if twice:  # issue 38 item 4: a repeated name removed a second cable without a word
-            raise ConfigError(
-                "network.removed", twice[0], "each removal once (two cables of a kind: a count, T3:aux:2)"
-            )
         _check_choice("network.tiedowns", self.tiedowns, TIEDOWN_MODES)
         _check_int("network.tiedowns_per_corner", self.tiedowns_per_corner, 1, 10)
         check_range("network.tiedown_diameter_m", self.tiedown_diameter_m, 0.0, 1.0)

@@ -136,6 +136,14 @@ def normalise(mapping) -> dict:
     for key in ("network.removed", "platform.inertia_kg_m2"):
         if isinstance(out.get(key), list):
             out[key] = tuple(out[key])
+    removed = out.get("network.removed")
+    if isinstance(removed, tuple):
+        twice = sorted({r for r in removed if removed.count(r) > 1})
+        if twice:  # issue 38 item 4: a name given twice removed a second cable without a word (the model's own
+            # cascade adds a removal per break, through replace(), and is not text)
+            raise ConfigError(
+                "network.removed", twice[0], "each removal once (two cables of a kind: a count, T3:main:2)"
+            )
     if isinstance(out.get("network.length_overrides"), (list, tuple)):
         out["network.length_overrides"] = tuple(tuple(x) for x in out["network.length_overrides"])
     if isinstance(out.get("towers.geometry"), (list, tuple)):

@@ -435,13 +435,11 @@ def _check_events(slots, breaks, slips, duration_s: float, output_step_s: float)
     remaining: dict = {}
     for s_ in slots:
         remaining[s_.tower, s_.kind] = remaining.get((s_.tower, s_.kind), 0) + 1
-    for kind, events in (("break-cable", breaks), ("socket-slip", slips)):
-        labels = [e.label for e in events]
-        twice = sorted({x for x in labels if labels.count(x) > 1})
-        if twice:  # issue 38 item 4: a repeat broke (or slipped) a second cable, and printed one event twice
-            raise ConfigError(
-                kind, twice[0], "each event once (two cables of a kind at one time: a count, T3:main:2@1)"
-            )
+    labels = [b.label for b in breaks]
+    twice = sorted({x for x in labels if labels.count(x) > 1})
+    if twice:  # issue 38 item 4: a repeat broke a second cable and printed one event twice (a slip, which has no
+        # count, is one cable a time: two equal slips are two cables, docs/failure_modes.md)
+        raise ConfigError("break-cable", twice[0], "each break once (two cables at one time: a count, T3:main:2@1)")
     for b in breaks:
         if not 0 < b.time_s < duration_s:
             raise ConfigError("break-cable", b.label, f"a break time inside the run, (0, {duration_s:g}) s")
