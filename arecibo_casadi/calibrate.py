@@ -250,11 +250,11 @@ def read_observations(path: str | Path) -> tuple[tuple[FitField, ...], tuple[Obs
     source = "thesis s. 1.3"
     per = "network.temperature_change_k"   # optional: a rate
     """
-    p = Path(path)
+    from arecibo_casadi.infra.paths import readable_file
+
+    p = readable_file("observations", path, "TOML file")
     try:
         data = tomllib.loads(p.read_text())
-    except FileNotFoundError:
-        raise ConfigError("observations", str(p), "an existing TOML file") from None
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ConfigError("observations", str(p), f"a valid TOML file ({exc})") from None
     unknown = sorted(set(data) - {"fit", "observation", "preset", "config"})

@@ -1228,7 +1228,12 @@ def _study_status(rest: list[str]) -> int:
 
     ap = _Parser(prog="arecibo study status", description=_study_status.__doc__)
     ap.add_argument("--out", type=Path, default=COMMITTED_OUT, metavar="DIR", help="report folder")
-    folder = ap.parse_args(rest).out
+    given = ap.parse_args(rest).out
+    folder = given
+    if "--out" in rest or any(w.startswith("--out=") for w in rest):  # a folder the user names must be there
+        from arecibo_casadi.infra.paths import existing_folder
+
+        existing_folder("--out", given, "report folder")
     if not folder.is_dir() or not any(folder.glob(".*.manifest.json")) and not any(folder.glob("*.md")):
         where = "does not exist" if not folder.is_dir() else "holds no reports (no manifest, no .md file)"
         print(
@@ -1299,12 +1304,13 @@ def cmd_sweep(args) -> int:
     """``arecibo sweep CASES.csv --out results.parquet``: a case table run by the sweep engine."""
     import pandas as pd
 
+    from arecibo_casadi.infra.paths import readable_file
     from arecibo_casadi.report.folders import ensure_writable_dir
     from arecibo_casadi.sweep import preset_where_missing, run_sweep
 
-    cases_path = Path(args.cases)
-    if not cases_path.is_file():
-        raise ConfigError("CASES", str(cases_path), "an existing CSV file of cases (one row per case)")
+    cases_path = readable_file("CASES", args.cases, "CSV file of cases (one row per case)")
+    if not str(args.out).strip():
+        raise ConfigError("--out", args.out, "a .csv or .parquet file (it is empty)")
     out = Path(args.out)
     if out.suffix.lower() not in (".csv", ".parquet"):
         raise ConfigError("--out", str(out), "a .csv or .parquet file")
@@ -1314,6 +1320,7 @@ def cmd_sweep(args) -> int:
         cases = pd.read_csv(cases_path, keep_default_na=False, na_values=[""])
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
         raise ConfigError("CASES", str(cases_path), f"a readable CSV file ({exc})") from None
+    _check_case_table_shape(cases_path, cases)
     result = run_sweep(
         preset_where_missing(cases),
         workers=args.workers,
@@ -1334,6 +1341,26 @@ def cmd_sweep(args) -> int:
     return 7 if n_failed and not args.keep_going else 0
 
 
+def _check_case_table_shape(path: Path, cases) -> None:
+    """A row with more or fewer cells than the header (pandas took a ragged row's first cell as its index, so the
+    message named the wrong column), and a header with no rows, are refused naming the line (issue 38 item 5)."""
+    import csv
+
+    with open(path, newline="") as fh:
+        lines = list(csv.reader(fh))
+    width = len(lines[0]) if lines else 0
+    for number, cells in enumerate(lines[1:], start=2):
+        if cells and len(cells) != width:
+            raise ConfigError(
+                "CASES",
+                str(path),
+                f"rows of the header's {width} cells",
+                message=f"CASES {path}: line {number} has {len(cells)} cells where the header has {width}",
+            )
+    if len(cases) == 0:
+        raise ConfigError("CASES", str(path), "a table with a row per case", message=f"CASES {path}: a header, no case")
+
+
 def cmd_cache(args) -> int:
     """``arecibo cache list|clear [--store cases|functions|compiled|all]``: the sweeps' cases, the built Functions
     and the compiled libraries (radau5-adaptive kernels, RK4 steps, Radau stage functions)."""
@@ -1346,7 +1373,13 @@ def cmd_cache(args) -> int:
         raise ConfigError("--yes", True, "it confirms `cache clear`", message="--yes is refused: it confirms `clear`")
     stores = []
     if args.store in ("cases", "all"):
+        from arecibo_casadi.infra.paths import existing_folder, folder_or_nothing
+
         cases = Path(args.cache_dir) if args.cache_dir is not None else default_cache_dir()
+        if args.cache_dir is not None:  # one the user names must be there; the default is made on first use
+            existing_folder("--cache-dir", cases, "case store (a folder)")
+        else:
+            folder_or_nothing("ARECIBO_CACHE_DIR", cases, "case store folder")
         files = stored_cases(cases)
         if args.cache_dir is not None and cases.exists() and not is_store(cases) and args.action == "clear":
             raise ConfigError(

@@ -57,6 +57,7 @@ import json
 import math
 import os
 import re
+import sys
 import time
 import traceback
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -367,6 +368,10 @@ def _check_run_values(spec: dict, row: dict) -> None:
     limit = spec["exceedance_limit_m"]
     if limit is not None and not float(limit) > 0:
         raise ConfigError("exceedance_limit_m", limit, "a distance > 0 m")
+    if spec["dynamic"]:  # the run's own length first: a bad duration is named as itself (issue 38 item 5)
+        from arecibo_casadi.simulate.run import output_steps
+
+        output_steps(float(spec["duration_s"]), float(spec["output_step_s"]))
     start_s = float(spec["statistics_from_s"])
     if not 0.0 <= start_s < float(spec["duration_s"]):
         raise ConfigError("statistics_from_s", start_s, f"a time in [0, duration_s = {spec['duration_s']}) s")
@@ -696,6 +701,7 @@ def run_sweep(
     specs = [case_spec(r) for r in rows]
     keys = [case_key(s) for s in specs]
     results, todo = _stored_results(cache, keys)
+    todo, repeats = _computed_once(keys, todo, description)
     client = _client(scheduler, scheduler_timeout_s, description, todo)
     bar = _bar(len(rows), len(rows) - len(todo), description) if progress and todo else None
 
@@ -741,10 +747,28 @@ def run_sweep(
             client.close()
         if bar is not None:
             bar.close()
+    for i, first in repeats.items():
+        results[i] = dict(results[first])
     res = pd.DataFrame([results[i] for i in range(len(rows))])
     out = pd.concat([cases.reset_index(drop=True), res], axis=1)
     out.attrs["n_failed"] = int((res.error != "").sum())
     return out
+
+
+def _computed_once(keys: list[str], todo: list[int], description: str) -> tuple[list[int], dict[int, int]]:
+    """(the rows to compute, {a repeated row: the row it repeats}): two rows of one case are computed once and
+    said (issue 38 item 4: a sweep computed two identical rows twice)."""
+    first: dict[str, int] = {}
+    repeats: dict[int, int] = {}
+    for i in todo:
+        if keys[i] in first:
+            repeats[i] = first[keys[i]]
+        else:
+            first[keys[i]] = i
+    if repeats:
+        pairs = ", ".join(f"row {i} = row {j}" for i, j in repeats.items())
+        print(f"{description}: {len(repeats)} repeated case(s) computed once ({pairs})", file=sys.stderr)
+    return [i for i in todo if i not in repeats], repeats
 
 
 def _kill_pool(pool: ProcessPoolExecutor) -> None:

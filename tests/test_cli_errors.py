@@ -497,3 +497,83 @@ def test_modal_more_modes_than_exist_is_said(capsys):
     assert main(["modal", "--elements", "2", "--modes", "1000"]) == 0
     captured = capsys.readouterr()
     assert "asks for more modes than the model has: all 15 shown" in captured.err
+
+
+@pytest.mark.parametrize(
+    "argv, says",
+    [
+        (
+            ["calibrate", "studies"],
+            "observations = 'studies' is invalid: must be an existing TOML file (this is a folder)",
+        ),
+        (["calibrate", "no-such.toml"], "(there is none)"),
+        (
+            ["equilibrium", "--config", "studies"],
+            "--config = 'studies' is invalid: must be an existing TOML or JSON file (this is a folder)",
+        ),
+        (
+            ["simulate", "--preset", "as_observed_2020", "--tiedowns", "locked", "--track", "studies"],
+            "--track = 'studies'",
+        ),
+        (["sweep", "studies", "--out", "r.csv"], "CASES = 'studies' is invalid: must be an existing CSV file of cases"),
+        (
+            ["cache", "list", "--cache-dir", "README.md"],
+            "--cache-dir = 'README.md' is invalid: must be an existing case store (a folder) (this is a file)",
+        ),
+        (
+            ["study", "status", "--out", "no-such-folder"],
+            "--out = 'no-such-folder' is invalid: must be an existing report folder (there is none)",
+        ),
+    ],
+)
+def test_every_path_argument_is_checked_in_one_line(monkeypatch, capsys, argv, says):
+    """Issue 38 item 3: a folder where a file is meant (a traceback before), a file where a folder is meant (exit 0
+    with '0 stored cases' before), a missing folder (exit 0 before): exit 2, one line naming the argument."""
+    from pathlib import Path
+
+    from arecibo_casadi.cli import main
+
+    monkeypatch.chdir(Path(__file__).resolve().parents[1])
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert says in err and len(err.splitlines()) == 1, err
+
+
+def test_a_refused_study_leaves_no_folder_behind(tmp_path, capsys):
+    """Issue 38 item 3: `study --out X` refused (here --workers 0) left an empty X/."""
+    from arecibo_casadi.cli import main
+
+    assert main(["study", "wind_speed", "--out", str(tmp_path / "new"), "--workers", "0"]) == 2
+    assert not (tmp_path / "new").exists()
+
+
+@pytest.mark.parametrize(
+    "table, says",
+    [
+        ("preset,wind_speed_m_s,duration_s\noriginal,5,-5\n", "duration_s = -5.0 is invalid"),
+        ("preset,wind_speed_m_s\noriginal,5,7\n", "line 2 has 3 cells where the header has 2"),
+        ("preset,wind_speed_m_s\n", "a header, no case"),
+    ],
+)
+def test_a_case_table_is_refused_naming_what_is_wrong(tmp_path, capsys, table, says):
+    """Issue 38 item 5: these were refused as `statistics_from_s = 0.0`, `preset = 5` and 'a non-empty pandas
+    DataFrame'."""
+    from arecibo_casadi.cli import main
+
+    (tmp_path / "cases.csv").write_text(table)
+    assert main(["sweep", str(tmp_path / "cases.csv"), "--out", str(tmp_path / "r.csv")]) == 2
+    assert says in capsys.readouterr().err
+    assert main(["sweep", str(tmp_path / "cases.csv"), "--out", ""]) == 2
+    assert "(it is empty)" in capsys.readouterr().err
+
+
+def test_repeated_rows_of_a_sweep_are_computed_once_and_said(tmp_path, capsys):
+    """Issue 38 item 4: two identical rows were computed twice without a word."""
+    import pandas as pd
+
+    from arecibo_casadi.sweep import run_sweep
+
+    cases = pd.DataFrame({"preset": ["original"] * 3, "platform.mass_kg": [6e5, 7e5, 6e5], "dynamic": [False] * 3})
+    out = run_sweep(cases, workers=1, cache_dir=tmp_path / "store", progress=False, description="dup")
+    assert "dup: 1 repeated case(s) computed once (row 2 = row 0)" in capsys.readouterr().err
+    assert out.loc[2, "static_cm_z_m"] == out.loc[0, "static_cm_z_m"] != out.loc[1, "static_cm_z_m"]

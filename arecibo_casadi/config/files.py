@@ -44,8 +44,9 @@ def valid_keys() -> list[str]:
 
 
 def _read(path: Path) -> dict:
-    if not path.is_file():
-        raise ConfigError("--config", str(path), "an existing TOML or JSON file")
+    from arecibo_casadi.infra.paths import readable_file
+
+    readable_file("--config", path, "TOML or JSON file")
     text = path.read_bytes()
     try:
         if path.suffix.lower() == ".json":

@@ -88,6 +88,9 @@ class Track:
         """A track from a CSV with columns time_s, azimuth_deg, zenith_deg[, carriage_zenith_deg]."""
         import csv
 
+        from arecibo_casadi.infra.paths import readable_file
+
+        readable_file("--track", path, "CSV file")
         try:
             with open(path, newline="") as fh:
                 rows = list(csv.DictReader(fh))

@@ -177,10 +177,25 @@ def run_study(name: str, argv: list[str] | None = None) -> int:
     if out is None:
         out = str(DEFAULT_OUT / name)
         argv += ["--out", out]
+    made = not Path(out).expanduser().exists()
     folder = ensure_writable_dir("--out", out)
-    with ReportFolder(folder, name, "arecibo study " + shlex.join([name, *argv])):
-        code = study_main(name)(argv)
+    try:
+        with ReportFolder(folder, name, "arecibo study " + shlex.join([name, *argv])):
+            code = study_main(name)(argv)
+    except (ConfigError, SystemExit):
+        # a refused request leaves nothing behind (issue 38 item 3): the folder made for it goes again if the
+        # refusal left it empty (rmdir removes only an empty folder)
+        if made:
+            _remove_if_empty(folder)
+        raise
     return code
+
+
+def _remove_if_empty(folder: Path) -> None:
+    try:
+        folder.rmdir()
+    except OSError:
+        pass
 
 
 def _parse_study(argv, doc, sweep: bool, extra=None):
