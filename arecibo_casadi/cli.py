@@ -869,6 +869,18 @@ def _print_indicators(summary: dict) -> None:
         "rms (std): the standard deviation about avg (eq. 6.9), as the thesis defines it; peak: signed (eq. 6.10)",
         file=_out(),
     )
+    moves = summary.get("jack_moves")
+    if moves is not None:
+        kind = summary["operation"]["controller"]["kind"]
+        said = (
+            f"jacks ({kind}): {moves['n_moves']} move(s) in {moves['n_decisions']} decisions, strokes commanded "
+            f"{moves['stroke_commanded_m'] * 1e3:.3g} mm in all, largest stroke {moves['largest_stroke_m'] * 1e3:.3g} "
+            f"mm of the {moves['travel_m'] * 1e3:.4g} mm travel, {moves['decisions_at_travel_limit']} decision(s) at "
+            "the travel limit"
+        )
+        if moves["n_moves"] == 0:
+            said += ": the jacks never moved (the run equals one with them locked)"
+        print(said, file=_out())
     s = summary["solver"]
     print(file=_out())
     print(

@@ -151,3 +151,25 @@ def test_a_source_track_follows_the_sky_within_the_slew_rates():
     assert mid[1] == pytest.approx(2.0, abs=1e-6)
     assert mid[0] == pytest.approx(270.0)  # north of the zenith at transit: the dome to the south (north at +y)
     assert 18.5 < track.at(0.0)[1] < 19.69 and 18.5 < track.at(9600.0)[1] < 19.69
+
+
+def test_a_controlled_run_counts_its_moves_and_says_when_the_jacks_never_moved(capsys):
+    """Issue 38 item 6: a tietrk night whose drift stays inside the dead band gave indicators equal to no controller
+    and never said that the jacks did not move. The count is read from the decisions (fails if `moved` is not
+    counted) and printed."""
+    import json
+
+    from arecibo_casadi.cli import main
+    from arecibo_casadi.control.inputs import jack_moves
+
+    argv = ["simulate", "--preset", "as_observed_2020", "--tiedowns", "locked", "--duration", "600"]
+    assert main([*argv, "--controller", "tietrk"]) == 0
+    assert "jacks (Tietrk): 0 move(s) in 5 decisions" in capsys.readouterr().out
+    assert main([*argv, "--controller", "mpc", "--temperature-ramp", "-5", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    moves = summary["jack_moves"]
+    assert moves["n_moves"] == sum(d["moved"] for d in summary["decisions"]) > 0
+    assert moves == jack_moves(summary["decisions"], summary["operation"]["jacks"]["travel_m"])
+    assert 0 < moves["largest_stroke_m"] <= moves["stroke_commanded_m"]
+    log = [{"moved": True, "stroke0_m": 0.0, "target0_m": 0.3048}, {"moved": False, "stroke0_m": 0.3048}]
+    assert jack_moves(log, 0.3048)["decisions_at_travel_limit"] == 1

@@ -214,6 +214,28 @@ class OperationInputs:
         return pd.DataFrame(self.log)
 
 
+def jack_moves(log: list[dict], travel_m: float) -> dict:
+    """What the jacks did over a controlled run, from its decisions (issue 38 item 6: a controller that did nothing
+    must say so): the decisions, the moves among them, the strokes commanded (summed over the corners' jacks, m),
+    the largest stroke reached either way (m) and the decisions whose target was held at the travel limit."""
+    moves = [e for e in log if e.get("moved")]
+    strokes = [abs(v) for e in log for k, v in e.items() if k.startswith(("stroke", "target")) and k.endswith("_m")]
+    commanded = 0.0
+    at_limit = 0
+    for e in moves:
+        targets = sorted(k for k in e if k.startswith("target") and k.endswith("_m"))
+        commanded += sum(abs(e[k] - e[k.replace("target", "stroke")]) for k in targets)
+        at_limit += any(abs(e[k]) >= travel_m * (1 - 1e-12) for k in targets)
+    return {
+        "n_decisions": len(log),
+        "n_moves": len(moves),
+        "stroke_commanded_m": commanded,
+        "largest_stroke_m": max(strokes, default=0.0),
+        "travel_m": travel_m,
+        "decisions_at_travel_limit": at_limit,
+    }
+
+
 def _jsonable(v):
     if isinstance(v, np.ndarray):
         return v.tolist()

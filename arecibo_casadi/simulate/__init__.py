@@ -81,6 +81,10 @@ def _simulation(
     p_run = loop.parameters_at(times, p) if inputs is not None else p
     data = time_series_columns(structure, times, states, wind_field.velocity(times), p_run, reference)
     extras = {} if inputs is None else {"decisions": inputs.log, "operation": inputs.describe()}
+    if inputs is not None and inputs.controller is not None:
+        from arecibo_casadi.control.inputs import jack_moves
+
+        extras["jack_moves"] = jack_moves(inputs.log, inputs.jacks.travel_m)
     if inputs is not None:
         data.update(inputs.columns(times, p_run))
     return Simulation(

@@ -85,6 +85,8 @@ class Simulation:
                 if "operation" in self.extras
                 else {}
             ),
+            # what the jacks did, counted (issue 38 item 6): a controller that never moved says so
+            **({"jack_moves": self.extras["jack_moves"]} if "jack_moves" in self.extras else {}),
             "warnings": self.warnings,
             "provenance": provenance(
                 self.config,
