@@ -965,8 +965,12 @@ def _print_failure_run(config, run, summary: dict) -> None:
     print(f"{config.name}: {run.message} (config {summary['provenance']['config_hash']})", file=_out())
     for e in run.events:
         why = "" if e["utilisation"] is None else f" at utilisation {e['utilisation']:.3f}"
+        if e.get("left") is not None:
+            why += f"; {e['left']} of {e['of']} left"
         verb = "slips out of its socket" if e["cause"] == "socket slip" else f"breaks ({e['cause']}{why})"
-        print(f"  t = {e['time_s']:8.3f} s  {e['cable']} {verb}", file=_out())
+        # the name the user gave first, the model's beside it (issue 38 item 7)
+        name = f"{e['given']} ({e['cable']})" if e.get("given") else e["cable"]
+        print(f"  t = {e['time_s']:8.3f} s  {name} {verb}", file=_out())
     print(
         f"platform drop peak {summary['platform_drop_peak_m']:.4g} m, tilt peak {summary['tilt_peak_rad']:.4g} rad",
         file=_out(),
@@ -977,11 +981,18 @@ def _print_failure_run(config, run, summary: dict) -> None:
         f"{'at [s]':>8} {'amplif.':>8}",
         file=_out(),
     )
+    collapsed = run.status == "collapse"
     for _, g in run.groups.iterrows():
+        # a word where a number is not there (issue 38 item 7): no static state after a collapse; no
+        # amplification where the static force does not change
+        gone = "collapsed" if collapsed else "none"
+        after = f"{g.static_after_n:>12.5e}" if math.isfinite(g.static_after_n) else f"{gone:>12}"
+        amp = g.dynamic_amplification
+        amp = f"{amp:>8.3f}" if math.isfinite(amp) else f"{gone if collapsed else 'no chg.':>8}"
         print(
             f"  {g.cable:<10} {g.count_left:>4} {g.static_before_n:>12.5e} "
-            f"{g.tension_per_real_cable_peak_n:>12.5e} {g.static_after_n:>12.5e} {g.utilisation_peak:>9.4f} "
-            f"{g.utilisation_peak_time_s:>8.2f} {g.dynamic_amplification:>8.3f}",
+            f"{g.tension_per_real_cable_peak_n:>12.5e} {after} {g.utilisation_peak:>9.4f} "
+            f"{g.utilisation_peak_time_s:>8.2f} {amp}",
             file=_out(),
         )
     shown = set(run.groups.cable) if len(run.groups) else set()
@@ -993,7 +1004,8 @@ def _print_failure_run(config, run, summary: dict) -> None:
     print(
         "forces per real cable at the tower top; before/after: the static equilibria before the first break and "
         "after the last; amplif.: (extreme after the first break - before) / (after - before), the dynamic "
-        "amplification of the static change (nan where the static force does not change)",
+        "amplification of the static change ('no chg.' where the static force does not change; 'collapsed' where "
+        "no static state is left)",
         file=_out(),
     )
 

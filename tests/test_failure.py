@@ -206,3 +206,19 @@ def test_failure_run_json(capsys):
     ):
         assert key in t3["T3:main"]
     assert out["after"]["cm_position_m"][2] < out["before"]["cm_position_m"][2]
+
+
+def test_events_are_named_as_given_once_each_and_a_collapse_says_so(capsys):
+    """Issue 38 item 7: `--break-cable M4-4@1` reported `T3:main:1 breaks`; a cascade listed `T3:main:1 breaks` four
+    times for four cables; a collapse printed `nan` under `after` and `amplif.`."""
+    from arecibo_casadi.cli import main
+
+    argv = ["simulate", "--preset", "as_observed_2020", "--remove-cables", "M4N", "--break-cable", "M4-4@1"]
+    assert main([*argv, "--duration", "2"]) == 0
+    assert "M4-4 (T3:main:1) breaks (scheduled; 3 of 4 left)" in capsys.readouterr().out
+    argv = ["simulate", "--preset", "upgraded", "--remove-cables", "T3:aux:1", "--break-cable", "T3:main:1@1"]
+    assert main([*argv, "--cascade", "--output-step", "0.01", "--duration", "3"]) == 0
+    out = capsys.readouterr().out
+    events = [line for line in out.splitlines() if line.startswith("  t = ")]
+    assert len(events) == len(set(line.split(" s  ", 1)[1] for line in events)) >= 4, events
+    assert "0 of 4 left" in out and "collapsed" in out and "nan" not in out

@@ -522,9 +522,12 @@ class _Cascade:
     def advance(self, z, t0, dt, n):
         return self.loop.advance(z, t0, dt, n, P=self.parameters(t0))
 
-    def break_slots(self, tower, kind, count, t, cause, utilisation=None, slot=None, side=None) -> list[int]:
+    def break_slots(
+        self, tower, kind, count, t, cause, utilisation=None, slot=None, side=None, given=None
+    ) -> list[int]:
         """Break up to ``count`` intact cables of ``tower`` and ``kind`` at ``t`` (one ``slot``, or one ``side``);
-        record what broke, and what was already broken. Returns the slots broken."""
+        record what broke (``given``: the name the user gave it, the record's ``M4-4``), how many of its tower and
+        kind are left, and what was already broken. Returns the slots broken."""
         taken = []
         for k, s_ in enumerate(self.slots):
             if len(taken) == count:
@@ -537,12 +540,17 @@ class _Cascade:
                 taken.append(k)
         if taken:
             named = side if side is not None else self.slots[taken[0]].side if slot is not None else None
+            same = [k for k, s_ in enumerate(self.slots) if s_.tower == tower and s_.kind == kind]
             self.record.append(
                 {
                     "time_s": t,
                     "cable": f"T{tower + 1}:{kind}:{named or len(taken)}",
                     "cause": cause,
                     "utilisation": utilisation,
+                    # issue 38 item 7: the user's name, and which of the tower's cables of this kind it was
+                    "given": given,
+                    "left": sum(1 for k in same if self.intact[k]),
+                    "of": len(same),
                 }
             )
         if len(taken) < count:
@@ -593,7 +601,7 @@ class _Cascade:
             t = round(k_out * h, 12)
             for b in [b for b in self.pending if abs(b.time_s - t) <= 1e-9 * max(1.0, t)]:
                 self.pending.remove(b)
-                if self.break_slots(b.tower, b.kind, b.count, t, "scheduled", side=b.side):
+                if self.break_slots(b.tower, b.kind, b.count, t, "scheduled", side=b.side, given=b.record):
                     rupture_pending = True
             if rupture_pending:
                 rupture_pending = False
