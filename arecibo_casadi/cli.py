@@ -440,9 +440,19 @@ REFUSALS = {
         ),
         "gust_synthesis": _refuse_turbulence_only,
         "max_frequency": _refuse_turbulence_only,
-        "ramp_start": lambda a: _refuse_failure_ramp(a) or _refuse_ramp_start(a),
-        "ramp_end": lambda a: _refuse_failure_ramp(a) or _refuse_ramp(a),
-        "no_ramp": lambda a: _refuse_failure_ramp(a) or _no_wind(a),
+        "ramp_start": lambda a: _refuse_failure_ramp(a) or _refuse_ramp_start(a) or _refuse_ramp_in_mean_wind(a),
+        "ramp_end": lambda a: _refuse_failure_ramp(a) or _refuse_ramp(a) or _refuse_ramp_in_mean_wind(a),
+        "no_ramp": lambda a: _refuse_failure_ramp(a) or _no_wind(a) or _refuse_ramp_in_mean_wind(a),
+        "start": lambda a: (
+            "a failure run starts from its own equilibrium"
+            if _failure_run(a)
+            else "there is no mean wind to start in: give --wind-speed"
+            if a.start == "mean_wind" and not a.wind_speed
+            else "a run with --track or --controller starts at its own equilibrium"
+            if a.start == "mean_wind" and (a.track or a.controller)
+            else None
+        ),
+        "statistics_from": lambda a: "a failure run reports its events, not indicators" if _failure_run(a) else None,
         "max_order": _refuse_max_order,
         "rtol": _refuse_tolerance,
         "atol": _refuse_tolerance,
@@ -838,7 +848,7 @@ def wind_field_from_args(args):
 
     mean = _wind(args)
     ramp = None
-    if not args.no_ramp and mean.speed_m_s > 0:
+    if not args.no_ramp and mean.speed_m_s > 0 and getattr(args, "start", None) != "mean_wind":
         ramp = Ramp(
             start_s=0.1 if args.ramp_start is None else args.ramp_start,
             end_s=1.1 if args.ramp_end is None else args.ramp_end,
@@ -890,6 +900,12 @@ def _print_indicators(summary: dict) -> None:
         file=_out(),
     )
     print_warnings(summary["warnings"])
+
+
+def _refuse_ramp_in_mean_wind(args):
+    if getattr(args, "start", None) == "mean_wind":
+        return "a run from the mean wind (--start mean_wind) is at full wind from t = 0: there is no ramp"
+    return None
 
 
 def _failure_run(args) -> bool:
@@ -1044,6 +1060,8 @@ def cmd_simulate(args) -> int:
         track=track,
         temperature_ramp=ramp,
         controller=args.controller,
+        start=args.start or "rest",
+        statistics_from_s=0.0 if args.statistics_from is None else args.statistics_from,
     )
     summary = sim.summary()
     fallback = False
@@ -1583,6 +1601,19 @@ def _simulate_wind_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--ramp-start", type=float, metavar="S", help="ramp from zero starts (default 0.1)")
     g.add_argument("--ramp-end", type=float, metavar="S", help="full wind from (default 1.1)")
     g.add_argument("--no-ramp", action="store_true", help="full wind from t = 0")
+    g.add_argument(
+        "--start",
+        choices=["rest", "mean_wind"],
+        help="where the run starts: rest (the zero-wind equilibrium, the wind ramped up; default) or mean_wind (the "
+        "steady-wind equilibrium at full wind, no ramp: only the gusts' response builds up); a case table's 'start'",
+    )
+    g.add_argument(
+        "--statistics-from",
+        type=float,
+        metavar="S",
+        help="the indicators over the samples after S seconds only (a spin-up left out; default 0); a case "
+        "table's 'statistics_from_s'",
+    )
     g.add_argument("--turbulence-intensity", type=float, metavar="I", help="sigma_u / mean speed: turns gusts on")
     g.add_argument("--length-scale", type=float, metavar="M", help="longitudinal length scale (default 150)")
     g.add_argument("--spectrum", choices=["von_karman", "kaimal"], help="gust spectrum (default von_karman)")

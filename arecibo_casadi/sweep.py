@@ -95,9 +95,6 @@ RUN_COLUMNS = {
     "statistics_from_s": 0.0,
     "fatigue_curve": None,
 }
-#: where a wind run starts: at rest in the zero-wind equilibrium with the thesis's ramp, or in the steady-wind
-#: equilibrium with the full wind from t = 0 (the gusts' statistics without the ramp's transient)
-STARTS = ("rest", "mean_wind")
 #: which outputs a wind run reports: the thesis's (RESULT_METRICS), or every metric of the run with its minimum too
 OUTPUT_SETS = ("thesis", "all")
 #: the metrics whose fraction of time beyond ``exceedance_limit_m`` a run reports (|value| > limit)
@@ -362,9 +359,8 @@ def _check_run_values(spec: dict, row: dict) -> None:
     for col in ("jit", "dynamic"):
         if not isinstance(spec[col], (bool, np.bool_)):
             raise ConfigError(col, spec[col], "True or False")
-    for col, choices in (("start", STARTS), ("outputs", OUTPUT_SETS)):
-        if spec[col] not in choices:
-            raise ConfigError(col, spec[col], "one of " + ", ".join(choices))
+    if spec["outputs"] not in OUTPUT_SETS:
+        raise ConfigError("outputs", spec["outputs"], "one of " + ", ".join(OUTPUT_SETS))
     limit = spec["exceedance_limit_m"]
     if limit is not None and not float(limit) > 0:
         raise ConfigError("exceedance_limit_m", limit, "a distance > 0 m")
@@ -372,9 +368,12 @@ def _check_run_values(spec: dict, row: dict) -> None:
         from arecibo_casadi.simulate.run import output_steps
 
         output_steps(float(spec["duration_s"]), float(spec["output_step_s"]))
-    start_s = float(spec["statistics_from_s"])
-    if not 0.0 <= start_s < float(spec["duration_s"]):
-        raise ConfigError("statistics_from_s", start_s, f"a time in [0, duration_s = {spec['duration_s']}) s")
+    # the run's start and statistics window: simulate's own rule (one statement for every face)
+    from arecibo_casadi.simulate.run import check_start
+
+    check_start(
+        spec["start"], float(spec["statistics_from_s"]), float(spec["duration_s"]), float(spec["wind_speed_m_s"])
+    )
     if spec["fatigue_curve"] is not None:
         from arecibo_casadi.fatigue import sn_curve
 
@@ -388,8 +387,6 @@ def _check_wind(spec: dict, row: dict):
     """The wind columns checked together; the case's gusts resolved for its duration, or None without any."""
     from arecibo_casadi.model.wind import SteadyWind
 
-    if spec["start"] == "mean_wind" and not float(spec["wind_speed_m_s"]) > 0:
-        raise ConfigError("start", spec["start"], "'rest' at 0 m/s (there is no mean wind to start in)")
     speed = float(spec["wind_speed_m_s"])
     SteadyWind(speed_m_s=speed, direction_deg=float(spec["wind_direction_deg"]))  # its own range checks
     if speed == 0 and _given(row, "wind_direction_deg") and float(spec["wind_direction_deg"]) != 0:
@@ -505,6 +502,7 @@ def _dynamic_results(spec: dict, cfg, wind, static, eq0) -> dict:
     in_mean = spec["start"] == "mean_wind"
     ramp = Ramp() if wind.speed_m_s > 0 and not in_mean else None
     field = WindField(mean=wind, ramp=ramp, turbulence=turb)
+    later = float(spec["statistics_from_s"])
     sim = simulate(
         cfg,
         field,
@@ -513,12 +511,12 @@ def _dynamic_results(spec: dict, cfg, wind, static, eq0) -> dict:
         jit=bool(spec["jit"]),
         output_step_s=spec["output_step_s"],
         reference=eq0,
-        x0=static.state if in_mean else None,
+        start=spec["start"],
+        statistics_from_s=later,
     )
-    later = float(spec["statistics_from_s"])
     samples = sim.frame[sim.frame.time_s > later]
     every = spec["outputs"] == "all"
-    indicators = sim.indicator_values if later == 0.0 else _indicators_after(sim, later)
+    indicators = sim.indicator_values
     for metric in tuple(sim.indicators.index) if every else RESULT_METRICS:
         for ind in ("avg", "rms", "peak"):
             out[f"{metric}_{ind}"] = float(indicators[metric][ind])
@@ -581,16 +579,6 @@ def _fatigue_rates(config, samples, curve_name: str) -> dict:
         force = samples[f"tension_per_real_cable_{label}_n"].to_numpy()
         out[f"fatigue_{label}_per_s"] = rainflow_damage(force, g["strength"], curve) / span
     return out
-
-
-def _indicators_after(sim, start_s: float) -> dict:
-    """The run's indicators (eq. 6.8-6.10) over its samples after ``start_s`` (the spin-up left out)."""
-    from arecibo_casadi.simulate.metrics import indicator_values
-
-    keep = np.asarray(sim.data["time_s"]) > start_s
-    shifted = {k: np.asarray(v)[keep] for k, v in sim.data.items()}
-    shifted["time_s"] = shifted["time_s"] - start_s  # indicator_values reads the samples after t = 0
-    return indicator_values(shifted, list(sim.indicator_values))
 
 
 def _store(cache: Path, key: str, spec: dict, result: dict) -> None:

@@ -336,3 +336,46 @@ def test_a_run_from_the_steady_wind_equilibrium_and_statistics_after_a_spin_up(t
     assert still.error_in_fp_m_exceedance == 1.0 and still.error_out_fp_m_exceedance == 0.0
     assert later.error_in_fp_m_rms < full.error_in_fp_m_rms  # the ramp's transient decays
     assert math.isnan(full.get("cm_z_m_min", math.nan))  # the thesis's outputs only
+
+
+def test_a_stationary_run_is_the_same_through_the_cli_a_case_table_and_the_api(tmp_path, capsys):
+    """Issue 34 item 3: `arecibo simulate --start mean_wind --statistics-from S` (the sweep had `start` and
+    `statistics_from_s`, the CLI had neither): one row, one run, bit-identical numbers through the three faces."""
+    import json
+
+    import pandas as pd
+
+    from arecibo_casadi import SteadyWind, original
+    from arecibo_casadi.cli import main
+    from arecibo_casadi.model.wind import Turbulence, WindField
+    from arecibo_casadi.simulate import simulate
+    from arecibo_casadi.sweep import run_sweep
+
+    row = {
+        "preset": "original",
+        "n_elements": 3,
+        "wind_speed_m_s": 10.0,
+        "turbulence_intensity": 0.1,
+        "seed": 4,
+        "start": "mean_wind",
+        "statistics_from_s": 4.0,
+        "duration_s": 10.0,
+        "integrator": "cvodes-bdf",
+    }
+    swept = run_sweep(pd.DataFrame([row]), workers=1, cache_dir=tmp_path / "store", progress=False).iloc[0]
+    assert swept.error == ""
+    argv = ["simulate", "--elements", "3", "--wind-speed", "10", "--turbulence-intensity", "0.1", "--seed", "4"]
+    argv += ["--start", "mean_wind", "--statistics-from", "4", "--duration", "10", "--integrator", "cvodes-bdf"]
+    assert main([*argv, "--json"]) == 0
+    cli = json.loads(capsys.readouterr().out)
+    assert cli["start"] == "mean_wind" and cli["statistics_from_s"] == 4.0 and cli["ramp"] is None
+    wind = WindField(mean=SteadyWind(speed_m_s=10.0), ramp=None, turbulence=Turbulence(intensity=0.1, seed=4))
+    api = simulate(
+        original().replace(n_elements=3), wind, 10.0, integrator="cvodes-bdf", start="mean_wind", statistics_from_s=4.0
+    )
+    for metric in ("error_in_fp_m", "tilt_rad", "pointing_accuracy_m"):
+        for ind in ("avg", "rms", "peak"):
+            assert cli["indicators"][metric][ind] == api.indicator_values[metric][ind] == swept[f"{metric}_{ind}"]
+    # the window is honoured: the indicators over every sample differ
+    everything = simulate(original().replace(n_elements=3), wind, 10.0, integrator="cvodes-bdf", start="mean_wind")
+    assert everything.indicator_values["error_in_fp_m"]["rms"] != api.indicator_values["error_in_fp_m"]["rms"]

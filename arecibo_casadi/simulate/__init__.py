@@ -31,6 +31,7 @@ from arecibo_casadi.simulate.run import (
     RunLoop,
     as_wind_field,
     check_number,
+    check_start,
     check_start_state,
     output_steps,
     run_parameters,
@@ -76,8 +77,11 @@ def _simulation(
     reference,
     structure,
     wall,
+    start: str = "rest",
+    statistics_from_s: float = 0.0,
 ) -> Simulation:
-    """The :class:`Simulation` of a finished run: its time series, indicators and statistics."""
+    """The :class:`Simulation` of a finished run: its time series, indicators (after ``statistics_from_s``) and
+    statistics."""
     p_run = loop.parameters_at(times, p) if inputs is not None else p
     data = time_series_columns(structure, times, states, wind_field.velocity(times), p_run, reference)
     extras = {} if inputs is None else {"decisions": inputs.log, "operation": inputs.describe()}
@@ -97,10 +101,12 @@ def _simulation(
         times_s=times,
         states=states,
         data=data,
-        indicator_values=indicator_values(data),
+        indicator_values=indicator_values(data, from_s=statistics_from_s),
         stats=loop.solver_stats(wall, duration_s),
         reference=reference,
         extras=extras,
+        start=start,
+        statistics_from_s=float(statistics_from_s),
     )
 
 
@@ -126,6 +132,8 @@ def simulate(
     temperature_ramp=None,
     controller=None,
     jacks=None,
+    start: str = "rest",
+    statistics_from_s: float = 0.0,
 ) -> Simulation:
     """Integrate ``config`` under ``wind`` for ``duration_s`` and return a :class:`Simulation`.
 
@@ -145,6 +153,11 @@ def simulate(
     warms or cools the cables, ``controller`` ('tietrk', 'mpc', or an object with ``decide`` and ``period_s``)
     moves the jacks of locked tiedowns within ``jacks`` (:class:`~arecibo_casadi.control.jacks.Jacks`); the
     decisions are in ``extras["decisions"]``.
+
+    ``start`` (:data:`~arecibo_casadi.simulate.run.STARTS`): ``'rest'``, the zero-wind equilibrium (or ``x0``);
+    ``'mean_wind'``, the steady-wind equilibrium of the wind's mean, for a wind without a ramp: what is left to
+    build up is the gusts' response. ``statistics_from_s``: the indicators are over the samples after it (a
+    spin-up left out), as a case table's column of the same name.
     """
     # every check before any graph is built
     from arecibo_casadi.equilibrium import check_inputs
@@ -160,10 +173,13 @@ def simulate(
     check_number("extra_damping_per_s", extra_damping_per_s)
     x0 = check_start_state(config, x0)
     config = _operation_checks(config, track, temperature_ramp, controller, jacks, x0, reference)
+    _check_start(start, statistics_from_s, duration_s, wind_field, x0, track, controller)
 
     set_phase("building the graph")
     reference = _reference(config, reference)
     x_start = reference.state if x0 is None else x0
+    if start == "mean_wind":
+        x_start = solve_equilibrium(config, wind_field.mean, reference=reference).state
     structure = structure_of(config)
     chunk_outputs = int(round(chunk_s / output_step_s))
     # a gust series is fed window by window: the window covers the longest chunk
@@ -204,7 +220,26 @@ def simulate(
         reference,
         structure,
         wall,
+        start,
+        statistics_from_s,
     )
+
+
+def _check_start(start, statistics_from_s, duration_s, wind_field, x0, track, controller) -> None:
+    """The run's start and statistics window (:func:`~arecibo_casadi.simulate.run.check_start`), and what a start
+    in the mean wind excludes: a ramp, a start state, a track or a controller (each sets the start itself)."""
+    check_start(start, statistics_from_s, duration_s, wind_field.mean.speed_m_s)
+    if start != "mean_wind":
+        return
+    if wind_field.ramp is not None:
+        raise ConfigError(
+            "start",
+            start,
+            "'rest' with a ramp (a run from the mean wind is at full wind from t = 0: WindField(ramp=None))",
+        )
+    for name, given in (("x0", x0), ("track", track), ("controller", controller)):
+        if given is not None:
+            raise ConfigError(name, "given", "left out with start='mean_wind' (the run starts in the mean wind)")
 
 
 def _operation_checks(config, track, temperature_ramp, controller, jacks, x0, reference) -> AreciboConfig:

@@ -207,11 +207,11 @@ def indicators(frame: pd.DataFrame, metrics=None) -> pd.DataFrame:
     return pd.DataFrame.from_dict(indicator_values(frame, metrics), orient="index")
 
 
-def indicator_values(frame, metrics=None) -> dict[str, dict[str, float]]:
+def indicator_values(frame, metrics=None, from_s: float = 0.0) -> dict[str, dict[str, float]]:
     """:func:`indicators` as plain numbers: metric -> {"avg", "rms", "peak"} (``frame``: a DataFrame, or columns by
-    name)."""
+    name), over the samples after ``from_s`` (s; 0: every sample after the start)."""
     metrics = indicator_metrics(frame) if metrics is None else metrics
-    later = np.asarray(frame["time_s"]) > 0.0
+    later = np.asarray(frame["time_s"]) > from_s
     rows = {}
     for m in metrics:
         x = np.asarray(frame[m], dtype=float)[later]

@@ -38,6 +38,10 @@ class Simulation:
     stats: dict  #: solver counters, wall and build time
     reference: Equilibrium | None  #: the zero-wind equilibrium (None for a run restored by :meth:`load`)
     extras: dict = field(default_factory=dict)
+    #: where the run started ('rest' or 'mean_wind', :data:`~arecibo_casadi.simulate.run.STARTS`)
+    start: str = "rest"
+    #: the indicators are over the samples after this time, s (a spin-up left out; 0: every sample)
+    statistics_from_s: float = 0.0
 
     @functools.cached_property
     def frame(self) -> pd.DataFrame:
@@ -76,6 +80,8 @@ class Simulation:
             "turbulence": None if w.turbulence is None else asdict(w.turbulence),
             "duration_s": self.duration_s,
             "output_step_s": self.output_step_s,
+            "start": self.start,
+            "statistics_from_s": self.statistics_from_s,
             "integrator": self.integrator,
             "indicators": self.indicator_dict(),
             "solver": dict(self.stats),
@@ -94,6 +100,8 @@ class Simulation:
                 options=asdict(self.options),
                 duration_s=self.duration_s,
                 output_step_s=self.output_step_s,
+                start=self.start,
+                statistics_from_s=self.statistics_from_s,
             ),
         }
 
@@ -213,6 +221,8 @@ class Simulation:
             stats=dict(summary["solver"]),
             reference=None,
             extras={"loaded_from": str(folder)},
+            start=summary.get("start", "rest"),
+            statistics_from_s=float(summary.get("statistics_from_s", 0.0)),
         )
 
     def plot(self, out_dir: str | Path | None = None):

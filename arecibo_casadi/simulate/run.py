@@ -73,6 +73,23 @@ def output_steps(duration_s: float, output_step_s: float) -> int:
     return n
 
 
+#: where a run starts: 'rest' (the zero-wind equilibrium; a wind run ramps up, as the thesis's), 'mean_wind' (the
+#: steady-wind equilibrium at full wind: no ramp, no transient, only the gusts' response to build up)
+STARTS = ("rest", "mean_wind")
+
+
+def check_start(start, statistics_from_s, duration_s: float, mean_speed_m_s: float) -> None:
+    """ConfigError for a start that is not one of :data:`STARTS` (``mean_wind`` needs a mean wind) or a statistics
+    window that does not begin inside the run: the one statement of these rules (CLI, case tables, the API)."""
+    if start not in STARTS:
+        raise ConfigError("start", start, "one of " + ", ".join(STARTS))
+    if start == "mean_wind" and not mean_speed_m_s > 0:
+        raise ConfigError("start", start, "'rest' at 0 m/s (there is no mean wind to start in)")
+    ok = isinstance(statistics_from_s, (int, float)) and not isinstance(statistics_from_s, bool)
+    if not (ok and math.isfinite(statistics_from_s) and 0.0 <= statistics_from_s < duration_s):
+        raise ConfigError("statistics_from_s", statistics_from_s, f"a time in [0, duration_s = {duration_s}) s")
+
+
 def check_number(name: str, value, *, lo: float = 0.0, strict: bool = False) -> float:
     """``value`` as a float, or ConfigError naming ``name``: a finite number >= ``lo`` (> with ``strict``)."""
     ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
