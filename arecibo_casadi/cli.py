@@ -545,6 +545,16 @@ def check_flags(args, parser: argparse.ArgumentParser) -> None:
 # --------------------------------------------------------------------------- output
 
 
+def _shown(value) -> str:
+    """A value of a plain table: floats to 6 significant digits (issue 38 item 9: the settle printed 16), lists of
+    them alike; --json keeps every digit."""
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    if isinstance(value, (list, tuple)) and all(isinstance(v, float) for v in value):
+        return "[" + ", ".join(f"{v:.6g}" for v in value) + "]"
+    return str(value)
+
+
 def emit_json(obj) -> None:
     from arecibo_casadi.infra.provenance import dumps
 
@@ -682,7 +692,7 @@ def cmd_settle(args) -> int:
     else:
         for k, v in s.items():
             if k not in ("provenance", "warnings"):
-                print(f"{k:<32} {v}", file=_out())
+                print(f"{k:<32} {_shown(v)}", file=_out())
         print(f"{'config':<32} {config.name} ({s['provenance']['config_hash']})", file=_out())
         print_warnings(s["warnings"])
     return 0
@@ -1152,6 +1162,12 @@ def cmd_calibrate(args) -> int:
     config = config_from_args(args)
     check_calibration(config, fields, observations)
     out = ensure_writable_dir("--out", args.out) if args.out is not None else None
+    # said before the fit, which takes tens of seconds (issue 38 item 9: the calibration printed nothing for 30 s)
+    print(
+        f"arecibo: calibrating {len(fields)} field(s) ({', '.join(f.name for f in fields)}) to "
+        f"{len(observations)} observation(s) on {config.name} (IPOPT, the equilibrium equations as constraints)",
+        file=sys.stderr,
+    )
     cal = calibrate(config, fields, observations)
     written = cal.save(out) if out is not None else []
     if args.json:
@@ -1452,12 +1468,44 @@ def cmd_cache(args) -> int:
             size = sum(f.stat().st_size for f in files)
             print(f"{where}: {len(files)} stored {what}, {size / 1024:.1f} KiB{bound}", file=_out())
             for f in files[: args.limit] if args.limit else files:
-                print(f"  {f.name}  {f.stat().st_size} B", file=_out())
+                what_it_is = f"  {_case_entry(f)}" if what == "case(s)" else ""
+                print(f"  {f.name}  {f.stat().st_size} B  {_age(f)}{what_it_is}", file=_out())
         else:
             for f in files:
                 f.unlink(missing_ok=True)
             print(f"{where}: removed {len(files)} stored {what}", file=_out())
     return 0
+
+
+def _age(path: Path) -> str:
+    import time
+
+    hours = (time.time() - path.stat().st_mtime) / 3600.0
+    return (
+        f"{hours * 60:.0f} min old"
+        if hours < 1
+        else f"{hours:.1f} h old"
+        if hours < 48
+        else f"{hours / 24:.0f} days old"
+    )
+
+
+def _case_entry(path: Path) -> str:
+    """What a stored case is (issue 38 item 9: `cache list` showed bare hashes, and a truncated entry as a case):
+    its preset, changed fields, kind and duration; or why it is no case (a later sweep computes it again)."""
+    import json
+
+    try:
+        data = json.loads(path.read_text())
+        spec, _ = data["spec"], data["result"]
+        preset = spec["preset"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return "NOT A CASE: unreadable, truncated or of another format (a sweep computes it again)"
+    kind = f"wind run {spec.get('duration_s', '?'):g} s" if spec.get("dynamic") else "static"
+    wind = spec.get("wind_speed_m_s")
+    changed = sorted(spec.get("overrides") or {})
+    text = f"{preset}, {kind}" + (f", {wind:g} m/s" if isinstance(wind, (int, float)) else "")
+    return text + (f", changed: {', '.join(changed)}" if changed else "")
 
 
 class _NotThisCommand(Exception):

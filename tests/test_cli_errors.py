@@ -10,6 +10,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -577,3 +578,38 @@ def test_repeated_rows_of_a_sweep_are_computed_once_and_said(tmp_path, capsys):
     out = run_sweep(cases, workers=1, cache_dir=tmp_path / "store", progress=False, description="dup")
     assert "dup: 1 repeated case(s) computed once (row 2 = row 0)" in capsys.readouterr().err
     assert out.loc[2, "static_cm_z_m"] == out.loc[0, "static_cm_z_m"] != out.loc[1, "static_cm_z_m"]
+
+
+def test_small_ones_of_the_third_pass(tmp_path, capsys):
+    """Issue 38 item 9: a case table's turbulence_intensity 0 (the CLI refuses it) and spectral's are refused by the
+    Turbulence itself; the settle's table prints 6 digits, not 16; `cache list` says what each entry is and flags
+    one that is no case; the calibration says what it fits before it starts."""
+    import json
+
+    import pandas as pd
+
+    from arecibo_casadi import ConfigError
+    from arecibo_casadi.cli import main
+    from arecibo_casadi.model.wind import Turbulence
+    from arecibo_casadi.sweep import run_sweep
+
+    with pytest.raises(
+        ConfigError, match=r"turbulence.intensity = 0.0 is invalid: must be a finite number in \(0, 1\]"
+    ):
+        Turbulence(intensity=0.0)
+    assert main(["spectral", "--wind-speed", "10", "--turbulence-intensity", "0"]) == 2
+    capsys.readouterr()
+    assert main(["settle", "--elements", "2", "--duration", "10"]) == 0
+    settle = capsys.readouterr().out
+    assert "late_peak_to_peak_z_m" in settle and not any(len(w) > 14 and "." in w for w in settle.split()), settle
+    store = tmp_path / "store"
+    cases = pd.DataFrame({"preset": ["original"], "platform.mass_kg": [6e5], "dynamic": [False]})
+    run_sweep(cases, workers=1, cache_dir=store, progress=False)
+    (store / ("0" * 24 + ".json")).write_text('{"spec": ')
+    assert main(["cache", "list", "--store", "cases", "--cache-dir", str(store)]) == 0
+    listing = capsys.readouterr().out
+    assert "original, static, 0 m/s, changed: platform.mass_kg" in listing and "NOT A CASE" in listing
+    obs = Path(__file__).parent / "data" / "calibrate_mass.toml"
+    assert main(["calibrate", str(obs), "--json"]) == 0
+    captured = capsys.readouterr()
+    assert captured.err.startswith("arecibo: calibrating 1 field(s)") and json.loads(captured.out)

@@ -137,7 +137,8 @@ class Turbulence:
     record_s: float | None = None
 
     def __post_init__(self):
-        check_range("turbulence.intensity", self.intensity, 0.0, 1.0, lo_open=False)
+        # 0 is no turbulence: leave the gusts out (issue 38 item 9: a case table took 0, which the CLI refuses)
+        check_range("turbulence.intensity", self.intensity, 0.0, 1.0)
         check_range("turbulence.length_scale_m", self.length_scale_m, 0.0, 1e5)
         if self.spectrum not in SPECTRA:
             raise ConfigError("turbulence.spectrum", self.spectrum, "one of " + ", ".join(SPECTRA))
