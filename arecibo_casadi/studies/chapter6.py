@@ -29,6 +29,7 @@ TURBULENCE_SPEEDS = (0, 3, 6, 9, 12, 15)
 THESIS_NUMBER_TOL = 0.20  #: a number the thesis quotes ("about ...") agrees within 20 %
 QUADRATIC_FIT_TOL = 0.05  #: "fits a quadratic": every point within 5 % of the least-squares U^2 fit
 INSIGNIFICANT_M = 1.0e-3  #: "insignificant" error out of the focal plane: below 1 mm
+NEGLIGIBLE_SPREAD = 0.05  #: "a negligible effect" of the wind direction: a spread of at most 5 % of the mean
 SIGNIFICANTLY_LESS = 0.9  #: "significantly less": a ratio at most 0.9
 #: the thesis gives no turbulence intensity; 0.15 is a typical value for open terrain at this height (our choice)
 TURBULENCE_INTENSITY = 0.15
@@ -244,8 +245,8 @@ def present_settle(res: dict, out, args, t0: float) -> int:
         + "; eq. 3.11 literal "
         + at_most(literal_p2p, 1e-3, "peak-to-peak heave in m")
         + ". With a mass-proportional "
-        "damping that vanishes at rest the settle ends on the rootfinder's equilibrium, which takes about a "
-        f"millisecond instead (the literal law's equilibrium is the same: {abs(eq_literal.cm_position_m[2] - eq.cm_position_m[2]):.1g} m apart).",
+        "damping that vanishes at rest the settle ends on the rootfinder's equilibrium, which took "
+        f"{1e3 * eq.solve_time_s:.2g} ms here instead (the literal law's equilibrium is the same: {abs(eq_literal.cm_position_m[2] - eq.cm_position_m[2]):.1g} m apart).",
         "",
         f"Run time: {time.perf_counter() - t0:.1f} s.",
         "",
@@ -338,6 +339,8 @@ def present_wind_speed(res: pd.DataFrame, out, args, t0: float) -> int:
         ]
     ].copy()
     table["avg_vs_static_error_in"] = _agreement(res, "error_in_fp_m")
+    table["avg_vs_static_tilt"] = _agreement(res, "tilt_rad")
+    windy = table[table.wind_speed_m_s > 0]
     md = chapter_header("Section 6.7.1: wind speed", "wind_speed", args) + [
         markdown_table(table, ".4g"),
         "",
@@ -363,8 +366,12 @@ def present_wind_speed(res: pd.DataFrame, out, args, t0: float) -> int:
         "to give the thesis's tilt (and its error out of the focal plane) and says which is plausible. The lost "
         "figures 6.6a-c would say whether the thesis's 3.5e-4 rad was an average or a steady value; they differ by "
         "a few per cent here. The steady-wind equilibrium and the 70 s average differ by at most "
-        f"{100 * table.avg_vs_static_error_in.abs().max():.1f} % (the platform still oscillates after the ramp: its "
-        "damping ratio is 0.2 % at 10 m/s, docs/results/modal.md); a sweep that needs averages can use the rootfinder.",
+        f"{100 * windy.avg_vs_static_error_in.abs().max():.2g} % in the error in the focal plane and "
+        f"{100 * windy.avg_vs_static_tilt.abs().max():.2g} % in the tilt (at "
+        f"{windy.wind_speed_m_s[windy.avg_vs_static_tilt.abs().idxmax()]:g} m/s; in wind: at 0 m/s both are zero "
+        "but round-off; the platform still oscillates "
+        "after the ramp, and a 70 s average of a lightly damped oscillation is not its mean); a sweep that needs "
+        "averages can use the rootfinder.",
         "",
         *gaps.present(gaps.compute(original()), original()),
         f"Run time: {time.perf_counter() - t0:.1f} s ({int(res.cached.sum())} of {len(res)} cases from the cache).",
@@ -422,7 +429,12 @@ def present_wind_direction(res: pd.DataFrame, out, args, t0: float) -> int:
         f"Thesis: wind direction has a negligible effect on the performance. Ours: the steady error in the focal plane "
         f"varies by {100 * spread_static:.2f} % over 0-120 deg (the three-fold symmetric stiffness is nearly isotropic "
         f"in the horizontal plane), the 70 s averages by {100 * spread:.1f} % (the transient after the ramp differs "
-        "with direction). Agreed. The tensions and deflections swap between towers as the direction passes them; at "
+        "with direction). Steady: "
+        + at_most(spread_static, NEGLIGIBLE_SPREAD, "spread / mean of the steady error in the focal plane")
+        + "; averages: "
+        + at_most(spread, NEGLIGIBLE_SPREAD, "spread / mean of the 70 s average error in the focal plane")
+        + " (a negligible effect read as a spread of at most "
+        f"{100 * NEGLIGIBLE_SPREAD:g} % of the mean). The tensions and deflections swap between towers as the direction passes them; at "
         "60 deg T1 and T2 are equal (section 6.7.2), at 0 and 120 deg the pattern repeats with the towers relabelled.",
         "",
         f"Run time: {time.perf_counter() - t0:.1f} s.",
@@ -647,6 +659,20 @@ def compute_cases(quick: bool = False) -> dict:
     return {"eq": eq, "duration": duration, "runs": runs}
 
 
+def _window_swings(sim, metric: str, window_s: float) -> list[tuple[float, float, float]]:
+    """(start, end, peak-to-peak of ``metric``) over consecutive windows of the run, s and the metric's unit."""
+    t = sim.frame.time_s.to_numpy()
+    x = sim.frame[metric].to_numpy()
+    out = []
+    start = 0.0
+    while start < t[-1] - 1e-9:
+        end = min(start + window_s, float(t[-1]))
+        inside = (t >= start) & (t <= end)
+        out.append((start, end, float(np.ptp(x[inside]))))
+        start = end
+    return out
+
+
 def present_cases(res: dict, out, args, t0: float) -> int:
     """The saved runs, their figures and ``cases.md`` from :func:`compute_cases`'s results."""
     eq, duration = res["eq"], res["duration"]
@@ -676,13 +702,15 @@ def present_cases(res: dict, out, args, t0: float) -> int:
             f = sim.frame[sim.frame.time_s > 1.1]
             after_xy = [(f[c] - eq.cm_position_m[i]).mean() for i, c in enumerate(("cm_x_m", "cm_y_m"))]
             along = all(v > 0 for v in table_xy + after_xy)
+            # the transient, measured (issue 38 item 11: "shows in the first seconds, as the thesis notes" was typed)
+            swings = _window_swings(sim, "error_in_fp_m", 20.0)
             md += [
                 "Thesis: at 60 deg the platform moves by a positive x and a positive y component. Ours: average "
                 f"(x, y) = ({table_xy[0]:.3g}, {table_xy[1]:.3g}) m over the table's samples (t > 0), "
                 f"({after_xy[0]:.3g}, {after_xy[1]:.3g}) m after the ramp (t > 1.1 s); "
                 + ("agrees" if along else "disagrees")
-                + " (criterion: both components positive in both windows). The ramp's transient shows in the first "
-                "seconds, as the thesis notes.",
+                + " (criterion: both components positive in both windows). The error in the focal plane swings, peak "
+                "to peak, " + ", ".join(f"{1e3 * v:.3g} mm over {a:g}-{b:g} s" for a, b, v in swings) + ".",
                 "",
             ]
         else:
@@ -695,8 +723,13 @@ def present_cases(res: dict, out, args, t0: float) -> int:
                 + f"; out of the focal plane {peak_out:.3g} mm, "
                 + at_most(peak_out, 10.0, "peak out-of-plane error in mm")
                 + ". We read 'of the order of millimetres' as below 10 mm. The error out of the focal plane is the "
-                "platform's vertical motion (its rms equals cm_z's in the table), which the gusts excite (heave, "
-                "0.17 Hz, is within their band) and steady wind barely does (case A).",
+                "platform's vertical motion (its rms equals cm_z's in the table); its peak in steady wind (case A) is "
+                + (
+                    f"{1e3 * abs(res['runs']['case_a'].indicators.loc['error_out_fp_m', 'peak']):.3g} mm"
+                    if "case_a" in res["runs"]
+                    else "not run here"
+                )
+                + " (which gust component drives it is not separated here).",
                 "",
             ]
     md += [f"Run time: {time.perf_counter() - t0:.1f} s.", ""]

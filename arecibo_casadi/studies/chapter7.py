@@ -243,7 +243,8 @@ def present(res: pd.DataFrame, out, args, t0: float) -> int:
     ) + [
         "## Table 7.7 regenerated",
         "",
-        f"{n_agree} of {len(cmp)} entries agree in direction with the thesis.",
+        f"{n_agree} of {len(cmp)} entries agree in direction with the thesis (the `agree` column: the trend's first "
+        "word, increases, decreases or constant, is the thesis's; 'significantly' is not compared).",
         "",
         markdown_table(cmp, ".4g"),
         "",

@@ -472,7 +472,8 @@ def _recommendation(runs: pd.DataFrame, plan, quick: bool) -> pd.DataFrame:
         {
             "job": "equilibrium cross-check (long settle)",
             "fastest within 1e-6 m (measured here)": "not measured here",
-            "evidence": "the rootfinder takes about 1 ms (benchmark_equilibrium.md); to integrate, radau5 from the "
+            "evidence": "the rootfinder instead, timed against the settle in benchmark_equilibrium.md; to integrate, "
+            "radau5 from the "
             "unstretched state (tests/test_simulate.py::test_radau5_survives_large_motion)",
         }
     ]

@@ -466,7 +466,7 @@ def _validation_lines(res: AttachmentResults) -> list[str]:
         "worst direction. `run_vs_steady` compares the run's average (eq. 6.8) with the steady equilibrium the "
         "optimiser used: the lightly damped platform still oscillates, so the averages differ by up to "
         f"{100 * worst_run:.2g} %. With the settle's mass-proportional damping (0.5 1/s, zero at rest) the run comes "
-        f"to rest at the steady equilibrium itself (`damped_vs_steady`, at most {worst_damped:.1g}: "
+        f"to rest at the steady equilibrium itself (`damped_vs_steady`, at most {worst_damped:.4g}: "
         + ("within" if worst_damped <= 1e-4 else "outside")
         + " the 1e-4 we ask of it).",
         "",
