@@ -447,9 +447,11 @@ REFUSALS = {
             "a failure run starts from its own equilibrium"
             if _failure_run(a)
             else "there is no mean wind to start in: give --wind-speed"
-            if a.start == "mean_wind" and not a.wind_speed
+            if a.start != "rest" and not a.wind_speed
+            else "a stationary start is in the gusts' response: give --turbulence-intensity (or --start mean_wind)"
+            if a.start == "stationary" and a.turbulence_intensity is None
             else "a run with --track or --controller starts at its own equilibrium"
-            if a.start == "mean_wind" and (a.track or a.controller)
+            if a.start != "rest" and (a.track or a.controller)
             else None
         ),
         "statistics_from": lambda a: "a failure run reports its events, not indicators" if _failure_run(a) else None,
@@ -858,7 +860,7 @@ def wind_field_from_args(args):
 
     mean = _wind(args)
     ramp = None
-    if not args.no_ramp and mean.speed_m_s > 0 and getattr(args, "start", None) != "mean_wind":
+    if not args.no_ramp and mean.speed_m_s > 0 and getattr(args, "start", None) in (None, "rest"):
         ramp = Ramp(
             start_s=0.1 if args.ramp_start is None else args.ramp_start,
             end_s=1.1 if args.ramp_end is None else args.ramp_end,
@@ -913,8 +915,8 @@ def _print_indicators(summary: dict) -> None:
 
 
 def _refuse_ramp_in_mean_wind(args):
-    if getattr(args, "start", None) == "mean_wind":
-        return "a run from the mean wind (--start mean_wind) is at full wind from t = 0: there is no ramp"
+    if getattr(args, "start", None) in ("mean_wind", "stationary"):
+        return f"a run from the mean wind (--start {args.start}) is at full wind from t = 0: there is no ramp"
     return None
 
 
@@ -1651,9 +1653,11 @@ def _simulate_wind_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--no-ramp", action="store_true", help="full wind from t = 0")
     g.add_argument(
         "--start",
-        choices=["rest", "mean_wind"],
-        help="where the run starts: rest (the zero-wind equilibrium, the wind ramped up; default) or mean_wind (the "
-        "steady-wind equilibrium at full wind, no ramp: only the gusts' response builds up); a case table's 'start'",
+        choices=["rest", "mean_wind", "stationary"],
+        help="where the run starts: rest (the zero-wind equilibrium, the wind ramped up; default), mean_wind (the "
+        "steady-wind equilibrium at full wind, no ramp: only the gusts' response builds up) or stationary (that "
+        "equilibrium plus the linearised model's periodic response to the run's own gusts: no spin-up in the linear "
+        "part); a case table's 'start'",
     )
     g.add_argument(
         "--statistics-from",

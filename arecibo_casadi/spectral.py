@@ -379,3 +379,30 @@ def _linearity_warnings(res: SpectralResponse) -> list[str]:
 
 
 __all__ = ["SpectralResponse", "linearisation", "peak_factor", "spectral_response", "transfer"]
+
+
+def periodic_response(
+    config: AreciboConfig, field, equilibrium: Equilibrium, times_s, *, extra_damping_per_s: float = 0.0
+) -> np.ndarray:
+    """The linearised model's periodic response to a run's own gusts, as absolute states (nx, len(times_s)).
+
+    ``field`` is the run's :class:`~arecibo_casadi.model.wind.WindField` (resolved for its duration, no ramp) and
+    ``equilibrium`` its steady-wind equilibrium. With the gusts as lines, gust(t) = Re(sum_j W_j e^{i w_j t})
+    (:meth:`~arecibo_casadi.model.wind.Turbulence.lines`), the linearisation dx/dt = A dx + B gust has the periodic
+    solution dx(t) = Re(sum_j (i w_j - A)^-1 B W_j e^{i w_j t}), summed through A's eigen-decomposition. It is the
+    state the linear part would reach after an infinite spin-up in the very same gust history (both syntheses
+    repeat: the harmonics after 1/df, the series after its FFT length), so a run started at ``times_s = [0]``'s
+    state has no spin-up to wait for in its linear part (issue 37 item 1): exact for a linear model, and the
+    linear twin of the run in time (item 3).
+    """
+    structure = structure_of(config)
+    p = np.array(equilibrium_parameters(equilibrium), dtype=float)
+    p[structure.parameter_layout.index["extra_damping_per_s"]] = extra_damping_per_s
+    A, B, _, _ = (np.asarray(m) for m in linearisation(structure)(equilibrium.state, field.mean.vector(), p))
+    lam, V = np.linalg.eig(A)
+    f, W = field.turbulence.lines(field.mean)
+    omega = 2.0 * math.pi * f
+    modal = np.linalg.solve(V, B @ W) / (1j * omega[None, :] - lam[:, None])  # (n, m): each line in each mode
+    times = np.atleast_1d(np.asarray(times_s, dtype=float))
+    phase = np.exp(1j * np.outer(omega, times))  # (m, t)
+    return equilibrium.state[:, None] + (V @ (modal @ phase)).real

@@ -388,6 +388,8 @@ def _check_wind(spec: dict, row: dict):
     from arecibo_casadi.model.wind import SteadyWind
 
     speed = float(spec["wind_speed_m_s"])
+    if spec["start"] == "stationary" and spec["turbulence_intensity"] is None:
+        raise ConfigError("start", "stationary", "'mean_wind' without gusts (a stationary start is in their response)")
     SteadyWind(speed_m_s=speed, direction_deg=float(spec["wind_direction_deg"]))  # its own range checks
     if speed == 0 and _given(row, "wind_direction_deg") and float(spec["wind_direction_deg"]) != 0:
         raise ConfigError("wind_direction_deg", spec["wind_direction_deg"], "left out at 0 m/s (there is no wind)")
@@ -499,7 +501,7 @@ def _dynamic_results(spec: dict, cfg, wind, static, eq0) -> dict:
 
     out: dict = {}
     turb = _gusts(spec) if spec["turbulence_intensity"] is not None else None
-    in_mean = spec["start"] == "mean_wind"
+    in_mean = spec["start"] != "rest"
     ramp = Ramp() if wind.speed_m_s > 0 and not in_mean else None
     field = WindField(mean=wind, ramp=ramp, turbulence=turb)
     later = float(spec["statistics_from_s"])

@@ -236,6 +236,20 @@ MUTATIONS = [
         'if g.type == "float"}',
         ("tests/test_config.py",),
     ),
+    (
+        "the stationary start's lines answered at -omega (the periodic response's sign of time)",
+        "arecibo_casadi/spectral.py",
+        "/ (1j * omega[None, :] - lam[:, None])",
+        "/ (-1j * omega[None, :] - lam[:, None])",
+        ("tests/test_spectral.py",),
+    ),
+    (
+        "standard output not sent to stderr while a command runs (a solver's chatter in --json)",
+        "arecibo_casadi/infra/process.py",
+        "    os.dup2(2, 1)\n    sys.stdout = sys.stderr\n",
+        "\n",
+        ("tests/test_streams.py",),
+    ),
 ]
 
 

@@ -147,3 +147,52 @@ def test_a_gust_series_resolves_the_resonances_that_its_record_cannot():
     H = transfer(*res.modal_form, f)
     expected = np.sqrt(np.einsum("fyk,kf->y", np.abs(H) ** 2, turb.bin_variances(WIND, edges)))
     np.testing.assert_allclose(expected, res.rms, rtol=0.03)  # 0.1 % in heave, 2 % in yaw
+
+
+def _stationary_case():
+    from arecibo_casadi import original, solve_equilibrium
+    from arecibo_casadi.model.wind import SteadyWind, Turbulence, WindField
+
+    cfg = original().replace(n_elements=3)
+    mean = SteadyWind(speed_m_s=10.0)
+    field = WindField(mean=mean, ramp=None, turbulence=Turbulence(intensity=0.02, seed=3)).resolved(100.0)
+    return cfg, field, solve_equilibrium(cfg, mean)
+
+
+def test_the_periodic_response_solves_the_linearised_model():
+    """A code check of periodic_response: its states satisfy dx/dt = A (x - x_eq) + B gust(t) (central differences,
+    1e-4 s), for the harmonics and for a series (whose lines are shifted to t = 0)."""
+    from arecibo_casadi.equilibrium import equilibrium_parameters
+    from arecibo_casadi.model.assemble import structure_of
+    from arecibo_casadi.model.wind import Turbulence, WindField
+    from arecibo_casadi.spectral import linearisation, periodic_response
+
+    cfg, field, eq = _stationary_case()
+    p = np.array(equilibrium_parameters(eq))
+    A, B, _, _ = (np.asarray(m) for m in linearisation(structure_of(cfg))(eq.state, field.mean.vector(), p))
+    series = WindField(mean=field.mean, ramp=None, turbulence=Turbulence(intensity=0.02, synthesis="series"))
+    for f in (field, series.resolved(100.0)):
+        t, h = np.array([0.0, 13.7, 61.2]), 1e-4
+        x = periodic_response(cfg, f, eq, t)
+        rate = (periodic_response(cfg, f, eq, t + h) - periodic_response(cfg, f, eq, t - h)) / (2 * h)
+        gust = (f.velocity(t) - f.mean.vector()).T
+        expected = A @ (x - eq.state[:, None]) + B @ gust
+        assert np.abs(rate - expected).max() <= 1e-5 * np.abs(expected).max()
+
+
+def test_a_stationary_start_has_no_spin_up():
+    """Issue 37 item 1: from the stationary start the nonlinear run follows its linear twin (the periodic response
+    to the same gusts) within 2 % of the twin's rms from t = 0, in heave, yaw (the slowest mode, damping ratio ~2e-4)
+    and surge; from the steady-wind state it does not (its transient is as large as the response itself)."""
+    from arecibo_casadi.simulate import simulate
+    from arecibo_casadi.spectral import periodic_response
+
+    cfg, field, eq = _stationary_case()
+    gaps = {}
+    for start in ("stationary", "mean_wind"):
+        sim = simulate(cfg, field, 100.0, start=start, output_step_s=0.5)
+        twin = periodic_response(cfg, field, eq, sim.times_s)
+        gaps[start] = [np.abs(sim.states[i] - twin[i]).max() / (twin[i] - eq.state[i]).std() for i in (0, 2, 5)]
+        assert sim.summary()["start"] == start
+    assert max(gaps["stationary"]) < 0.02, gaps
+    assert min(gaps["mean_wind"]) > 0.5, gaps

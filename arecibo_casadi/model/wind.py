@@ -199,13 +199,32 @@ class Turbulence:
         f, edges, n = self.series_frequencies()
         h = self.sample_step_s
         var = self.bin_variances(mean, edges)
-        rng = np.random.default_rng([self.seed, 3])
-        phases = rng.uniform(0.0, 2.0 * math.pi, var.shape)
+        phases = self._series_phases(var.shape)
         spectrum = np.zeros((3, n // 2 + 1), dtype=complex)
         k = np.rint(f * n * h).astype(int)
         spectrum[:, k] = 0.5 * n * np.sqrt(2.0 * var) * np.exp(1j * phases)
         local = np.fft.irfft(spectrum, n, axis=1)  # x_m = sum_j A_j cos(2 pi j m / n + phi_j)
         return -SERIES_PAD * h, h, mean.axes().T @ local
+
+    def _series_phases(self, shape) -> np.ndarray:
+        return np.random.default_rng([self.seed, 3]).uniform(0.0, 2.0 * math.pi, shape)
+
+    def lines(self, mean: SteadyWind) -> tuple[np.ndarray, np.ndarray]:
+        """The gusts as spectral lines: (frequencies (m,) Hz, complex amplitudes (3, m) in inertial axes, m/s) with
+        gust(t) = Re(sum_j W_j exp(2 pi i f_j t)), for either synthesis (a resolved one): the very history a run
+        gets, as harmonics (its seed's frequencies and phases) or as the series' FFT lines (its phases, shifted to
+        t = 0; the run interpolates the series linearly, which keeps sinc^2(f h) of a line's power, 97 % at f_max).
+        """
+        if self.synthesis == "harmonics":
+            f, a, b = self.harmonics(mean)
+            return f, a - 1j * b  # a cos wt + b sin wt = Re((a - i b) e^{iwt})
+        if self.synthesis != "series":
+            raise ValueError("the gusts' lines need a resolved synthesis: Turbulence.resolved(duration_s)")
+        f, edges, _ = self.series_frequencies()
+        var = self.bin_variances(mean, edges)
+        t0 = -SERIES_PAD * self.sample_step_s  # the series' first sample: A cos(2 pi f (t - t0) + phi)
+        local = np.sqrt(2.0 * var) * np.exp(1j * (self._series_phases(var.shape) - 2.0 * math.pi * f[None, :] * t0))
+        return f, mean.axes().T @ local
 
     def bin_variances(self, mean: SteadyWind, edges: np.ndarray) -> np.ndarray:
         """The spectrum's integral over each bin [edges_j, edges_j+1], (3, m), (m/s)^2 (trapezoid, 64 points)."""

@@ -156,7 +156,9 @@ def simulate(
 
     ``start`` (:data:`~arecibo_casadi.simulate.run.STARTS`): ``'rest'``, the zero-wind equilibrium (or ``x0``);
     ``'mean_wind'``, the steady-wind equilibrium of the wind's mean, for a wind without a ramp: what is left to
-    build up is the gusts' response. ``statistics_from_s``: the indicators are over the samples after it (a
+    build up is the gusts' response; ``'stationary'``, that equilibrium plus the linearised model's periodic response
+    to the run's own gusts at t = 0 (:func:`~arecibo_casadi.spectral.periodic_response`): nothing left to build up
+    in the linear part (issue 37 item 1). ``statistics_from_s``: the indicators are over the samples after it (a
     spin-up left out), as a case table's column of the same name.
     """
     # every check before any graph is built
@@ -178,8 +180,15 @@ def simulate(
     set_phase("building the graph")
     reference = _reference(config, reference)
     x_start = reference.state if x0 is None else x0
-    if start == "mean_wind":
-        x_start = solve_equilibrium(config, wind_field.mean, reference=reference).state
+    if start in ("mean_wind", "stationary"):
+        steady = solve_equilibrium(config, wind_field.mean, reference=reference)
+        x_start = steady.state
+        if start == "stationary":
+            from arecibo_casadi.spectral import periodic_response
+
+            x_start = periodic_response(config, wind_field, steady, [0.0], extra_damping_per_s=extra_damping_per_s)[
+                :, 0
+            ]
     structure = structure_of(config)
     chunk_outputs = int(round(chunk_s / output_step_s))
     # a gust series is fed window by window: the window covers the longest chunk
@@ -229,8 +238,10 @@ def _check_start(start, statistics_from_s, duration_s, wind_field, x0, track, co
     """The run's start and statistics window (:func:`~arecibo_casadi.simulate.run.check_start`), and what a start
     in the mean wind excludes: a ramp, a start state, a track or a controller (each sets the start itself)."""
     check_start(start, statistics_from_s, duration_s, wind_field.mean.speed_m_s)
-    if start != "mean_wind":
+    if start == "rest":
         return
+    if start == "stationary" and wind_field.turbulence is None:
+        raise ConfigError("start", start, "'mean_wind' without gusts (a stationary start is in the gusts' response)")
     if wind_field.ramp is not None:
         raise ConfigError(
             "start",
@@ -239,7 +250,7 @@ def _check_start(start, statistics_from_s, duration_s, wind_field, x0, track, co
         )
     for name, given in (("x0", x0), ("track", track), ("controller", controller)):
         if given is not None:
-            raise ConfigError(name, "given", "left out with start='mean_wind' (the run starts in the mean wind)")
+            raise ConfigError(name, "given", f"left out with start={start!r} (the run starts in the mean wind)")
 
 
 def _operation_checks(config, track, temperature_ramp, controller, jacks, x0, reference) -> AreciboConfig:

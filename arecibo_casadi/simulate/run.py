@@ -74,8 +74,10 @@ def output_steps(duration_s: float, output_step_s: float) -> int:
 
 
 #: where a run starts: 'rest' (the zero-wind equilibrium; a wind run ramps up, as the thesis's), 'mean_wind' (the
-#: steady-wind equilibrium at full wind: no ramp, no transient, only the gusts' response to build up)
-STARTS = ("rest", "mean_wind")
+#: steady-wind equilibrium at full wind: no ramp, no transient, only the gusts' response to build up),
+#: 'stationary' (the linearised model's periodic response to the run's own gusts at t = 0: nothing to build up in
+#: the linear part; :func:`arecibo_casadi.spectral.periodic_response`)
+STARTS = ("rest", "mean_wind", "stationary")
 
 
 def check_start(start, statistics_from_s, duration_s: float, mean_speed_m_s: float) -> None:
@@ -83,7 +85,7 @@ def check_start(start, statistics_from_s, duration_s: float, mean_speed_m_s: flo
     window that does not begin inside the run: the one statement of these rules (CLI, case tables, the API)."""
     if start not in STARTS:
         raise ConfigError("start", start, "one of " + ", ".join(STARTS))
-    if start == "mean_wind" and not mean_speed_m_s > 0:
+    if start != "rest" and not mean_speed_m_s > 0:
         raise ConfigError("start", start, "'rest' at 0 m/s (there is no mean wind to start in)")
     ok = isinstance(statistics_from_s, (int, float)) and not isinstance(statistics_from_s, bool)
     if not (ok and math.isfinite(statistics_from_s) and 0.0 <= statistics_from_s < duration_s):
