@@ -655,8 +655,13 @@ def _estimate_run(args, config, wind) -> None:
 
     # the gusts as the run will make them: "auto" decided for its duration (a series has no harmonics)
     harmonics = wind.resolved(args.duration).n_harmonics
+    compiled = bool(getattr(args, "jit", None))
+    if getattr(args, "jit", None) is None and args.integrator == "radau5-adaptive":
+        from arecibo_casadi.infra.jit import compiler
+
+        compiled = compiler() is not None  # the default: compiled where a C compiler is
     estimate = budget.simulation(
-        config, args.duration, args.output_step, args.integrator, wind.turbulence is not None, harmonics
+        config, args.duration, args.output_step, args.integrator, wind.turbulence is not None, harmonics, compiled
     )
     _estimate(estimate, args.force, "shorten --duration or raise --output-step")
 

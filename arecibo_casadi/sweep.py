@@ -236,9 +236,11 @@ def _is_meta(column: str) -> bool:
     return column in META_COLUMNS or column.startswith("meta.")
 
 
-def validate_cases(cases: pd.DataFrame) -> None:
+def validate_cases(cases: pd.DataFrame) -> list[float]:
     """Refuse a case table with an unknown column, a NaN configuration value, a non-integer count or an invalid
-    configuration (ConfigError naming the column and row) before anything runs."""
+    configuration (ConfigError naming the column and row) before anything runs; the estimated run time of each
+    row, s (:mod:`~arecibo_casadi.simulate.budget`, rough; 0 for a static case)."""
+    estimates: list[float] = []
     import difflib
 
     valid = list(RUN_COLUMNS) + config_columns()
@@ -268,9 +270,10 @@ def validate_cases(cases: pd.DataFrame) -> None:
         try:
             spec = case_spec(row)
             _config(spec)
-            _check_run(spec, row)
+            estimates.append(_check_run(spec, row))
         except ConfigError as exc:
             raise ConfigError(f"cases row {i}: {exc.field}", exc.value, exc.valid) from None
+    return estimates
 
 
 #: the run columns that shape the gusts (given without turbulence_intensity they would do nothing)
@@ -311,10 +314,10 @@ def _gusts(spec: dict):
     )
 
 
-def _check_run(spec: dict, row: dict | None = None) -> None:
+def _check_run(spec: dict, row: dict | None = None) -> float:
     """The run columns a case's simulation would refuse, or in which a value would do nothing, refused before any
     case runs (the same rules as the command line's flags), and a case above the size limits
-    (:mod:`~arecibo_casadi.simulate.budget`)."""
+    (:mod:`~arecibo_casadi.simulate.budget`); the case's estimated run time, s (0 for a static case)."""
     from arecibo_casadi.simulate import budget
     from arecibo_casadi.simulate.integrators import SolverOptions, get_backend
     from arecibo_casadi.simulate.run import output_steps
@@ -324,7 +327,7 @@ def _check_run(spec: dict, row: dict | None = None) -> None:
     gusts = _check_wind(spec, row)
     backend = get_backend(str(spec["integrator"]))
     if not spec["dynamic"]:
-        return
+        return 0.0
     output_steps(float(spec["duration_s"]), float(spec["output_step_s"]))
     if spec["jit"]:
         backend.check_options(SolverOptions(jit=True), float(spec["output_step_s"]))
@@ -336,6 +339,7 @@ def _check_run(spec: dict, row: dict | None = None) -> None:
         backend.name,
         turbulent,
         n_harmonics=(0 if gusts.synthesis == "series" else gusts.n_harmonics) if turbulent else 0,
+        compiled=bool(spec["jit"]),
     )
     over = estimate.over()
     if over:
@@ -344,6 +348,7 @@ def _check_run(spec: dict, row: dict | None = None) -> None:
             spec["duration_s"],
             f"a case within the size limits ({estimate.describe()}: {'; '.join(over)})",
         )
+    return estimate.time_s
 
 
 def _check_run_values(spec: dict, row: dict) -> None:
@@ -685,13 +690,15 @@ def run_sweep(
     :class:`SweepInterrupted` once the pending cases are cancelled.
     """
     scheduler_timeout_s = _check_sweep_options(cases, workers, scheduler, scheduler_timeout_s)
-    validate_cases(cases)
+    estimates = validate_cases(cases)
     cache = _store_dir(cache_dir)
     rows = cases.to_dict(orient="records")
     specs = [case_spec(r) for r in rows]
     keys = [case_key(s) for s in specs]
     results, todo = _stored_results(cache, keys)
     todo, repeats = _computed_once(keys, todo, description)
+    local = None if scheduler is not None else workers if workers is not None else (os.cpu_count() or 1)
+    _say_how_long(description, [estimates[i] for i in todo], local)
     client = _client(scheduler, scheduler_timeout_s, description, todo)
     bar = _bar(len(rows), len(rows) - len(todo), description) if progress and todo else None
 
@@ -743,6 +750,27 @@ def run_sweep(
     out = pd.concat([cases.reset_index(drop=True), res], axis=1)
     out.attrs["n_failed"] = int((res.error != "").sum())
     return out
+
+
+#: a sweep estimated to run longer than this says so before it starts, s
+SAY_FROM_S = 60.0
+
+
+def _say_how_long(description: str, estimates: list[float], workers: int | None) -> None:
+    """One line on stderr before a long sweep (issue 38 item 8: `study monte_carlo --seeds 20` ran 35-60 minutes
+    with no word before it): the cases to compute and their estimated time (the size estimate: rough)."""
+    from arecibo_casadi.simulate.budget import duration_text
+
+    total = float(sum(estimates))
+    if total <= SAY_FROM_S:
+        return
+    n = max(1, min(workers or 1, len(estimates)))
+    where = f"about {duration_text(total / n)} on {n} local worker(s)" if workers is not None else ""
+    print(
+        f"{description}: {len(estimates)} case(s) to compute, about {duration_text(total)} of runs by the size "
+        f"estimate (rough){': ' + where if where else ''}; finished cases are kept (Ctrl-C and rerun to resume)",
+        file=sys.stderr,
+    )
 
 
 def _computed_once(keys: list[str], todo: list[int], description: str) -> tuple[list[int], dict[int, int]]:

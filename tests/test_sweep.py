@@ -379,3 +379,21 @@ def test_a_stationary_run_is_the_same_through_the_cli_a_case_table_and_the_api(t
     # the window is honoured: the indicators over every sample differ
     everything = simulate(original().replace(n_elements=3), wind, 10.0, integrator="cvodes-bdf", start="mean_wind")
     assert everything.indicator_values["error_in_fp_m"]["rms"] != api.indicator_values["error_in_fp_m"]["rms"]
+
+
+def test_a_long_sweep_says_how_long_before_it_starts(capsys):
+    """Issue 38 item 8: a sweep estimated above a minute says so, with its cases and the estimate per worker; the
+    estimates are validate_cases's own (the size estimate of each row)."""
+    import pandas as pd
+
+    from arecibo_casadi.sweep import _say_how_long, validate_cases
+
+    rows = pd.DataFrame({"preset": ["original"] * 2, "wind_speed_m_s": [10.0, 10.0], "duration_s": [3000.0, 70.0]})
+    estimates = validate_cases(rows)
+    assert len(estimates) == 2 and estimates[0] > 10 * estimates[1] > 0
+    _say_how_long("mc", [40.0, 50.0], 2)
+    assert "mc: 2 case(s) to compute, about 90 s of runs by the size estimate (rough): about 45 s on 2" in (
+        capsys.readouterr().err
+    )
+    _say_how_long("mc", [20.0, 30.0], 2)
+    assert capsys.readouterr().err == ""

@@ -39,6 +39,10 @@ _SIM_COST = {
     "scipy-rk45": (0.1, 2.0),
     "scipy-dop853": (0.1, 2.0),
 }
+#: the same with the loop compiled (``jit``): radau5-adaptive's C loop took 2.6e-3 s per simulated second on a
+#: 1200 s run in series gusts and 1.3e-3 s on the 70 s base case (issue 38 item 8: the Python loop's figure made
+#: the Monte Carlo's estimate 5-10 times its run)
+_SIM_COST_COMPILED = {"radau5-adaptive": (2.6e-3, 0.65)}
 #: the states of the base case (original at 5 elements), the reference of the fits
 _BASE_STATES = 84
 #: the exponent of (states at 5 elements / 84): a network of more chains and tiedowns per element count.
@@ -83,7 +87,7 @@ class Estimate:
         unit = "states" if self.what == "modal" else "samples"
         return (
             f"{self.what}: about {self.samples:.3g} {unit}, {self.memory_bytes / 1024**2:.3g} MiB, "
-            f"{_duration(self.time_s)}"
+            f"{duration_text(self.time_s)}"
         )
 
     def over(self) -> list[str]:
@@ -93,11 +97,12 @@ class Estimate:
         if self.memory_bytes > MAX_MEMORY_BYTES:
             out.append(f"{self.memory_bytes / 1024**3:.3g} GiB > {MAX_MEMORY_BYTES / 1024**3:g} GiB")
         if self.time_s > MAX_TIME_S:
-            out.append(f"about {_duration(self.time_s)} > {_duration(MAX_TIME_S)}")
+            out.append(f"about {duration_text(self.time_s)} > {duration_text(MAX_TIME_S)}")
         return out
 
 
-def _duration(seconds: float) -> str:
+def duration_text(seconds: float) -> str:
+    """A duration as a person reads it: seconds, minutes, hours or years."""
     if not math.isfinite(seconds):
         return "forever"
     if seconds < 120:
@@ -118,15 +123,24 @@ def _check_times(duration_s: float, output_step_s: float) -> None:
 
 
 def simulation(
-    config, duration_s: float, output_step_s: float, integrator: str, turbulent: bool, n_harmonics: int = 200
+    config,
+    duration_s: float,
+    output_step_s: float,
+    integrator: str,
+    turbulent: bool,
+    n_harmonics: int = 200,
+    compiled: bool = False,
 ) -> Estimate:
-    """A time run of ``config``'s real structure with ``integrator`` (and ``n_harmonics`` gust harmonics)."""
+    """A time run of ``config``'s real structure with ``integrator`` (and ``n_harmonics`` gust harmonics);
+    ``compiled``: its loop compiled (``jit``), where a figure for that is known."""
     _check_times(duration_s, output_step_s)
     samples = int(min(duration_s / output_step_s, 1e18)) + 1
     nx = n_states(config)
     # states (nx per sample), their mapped outputs and the frame (about 60 columns), a few copies at once
     memory = samples * (nx + 60) * 8.0 * 3
     a, p = _SIM_COST.get(integrator, _SIM_COST["cvodes-bdf"])
+    if compiled:
+        a, p = _SIM_COST_COMPILED.get(integrator, (a, p))
     gusts = 1.0 + _GUST_COST_PER_HARMONIC * n_harmonics if turbulent else 1.0
     per_s = a * (config.n_elements / 5.0) ** p * _network_factor(config, "simulate") * gusts
     time_s = duration_s * per_s + samples * _SAMPLE_COST_S * nx / _BASE_STATES
