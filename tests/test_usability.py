@@ -197,3 +197,22 @@ def test_locked_jacks_keep_their_set_mass_and_report_what_they_carry(capsys):
     assert cli.main([*argv, "--jack-set-mass", "815000", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["jack_set_mass_kg"] == 815e3 and data["jack_load_n"] == pytest.approx(kept.jack_load_n.tolist())
+
+
+def test_a_report_goes_stale_when_its_generating_script_changes(tmp_path, monkeypatch):
+    """Issue 38 item 14: the fingerprint behind 'fresh' covered only the package; a report written by a script
+    under studies/ or benchmarks/ is now also held to that script's own text."""
+    from arecibo_casadi.report.folders import study_status, write_report
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "gen.py").write_text("# version 1\n")
+    out = tmp_path / "reports"
+
+    def run():
+        (out / "gen.md").write_text("# a report\n")
+        return 0
+
+    assert write_report(out, "gen", "gen.py", [], run) == 0
+    assert [r["status"] for r in study_status(out, ["gen"])] == ["fresh"]
+    (tmp_path / "gen.py").write_text("# version 2\n")
+    assert [r["status"] for r in study_status(out, ["gen"])] == ["stale"]

@@ -54,7 +54,7 @@ def write_report(folder, name: str, script: str, argv, run) -> int:
     folder = Path(folder)
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        with ReportFolder(folder, name, command):
+        with ReportFolder(folder, name, command, script=script):
             return run()
     except ConfigError as exc:
         print(f"{script}: {exc}", file=sys.stderr)
@@ -194,10 +194,13 @@ class ReportFolder:
 
     LOCK = ".study.lock"
 
-    def __init__(self, folder: Path, name: str, command: str, *, stream=None):
+    def __init__(self, folder: Path, name: str, command: str, *, stream=None, script: str | None = None):
         self.folder = Path(folder)
         self.name = name
         self.command = command
+        #: the script outside the package that generated the report (studies/, benchmarks/), whose own text the
+        #: manifest fingerprints too (issue 38 item 14: a changed script left its report "fresh")
+        self.script = script
         self.stream = stream if stream is not None else sys.stdout
         self.manifest = self.folder / f".{name}.manifest.json"
         self.written: list[str] = []
@@ -293,6 +296,11 @@ class ReportFolder:
                     "study": self.name,
                     "command": self.command,
                     "code_fingerprint": code_fingerprint(),
+                    **(
+                        {"script": self.script, "script_fingerprint": file_fingerprint(self.script)}
+                        if self.script
+                        else {}
+                    ),
                     "finished": finished,
                     "wall_time_s": round(time.time() - self._started, 1),
                     "files": self.written,
@@ -320,8 +328,19 @@ def _stamp_report(path: Path, stamp: str) -> None:
     path.write_text("\n".join(lines) + "\n")
 
 
+def file_fingerprint(path) -> str | None:
+    """sha256 (16 hex digits) of a file's bytes; None where it cannot be read."""
+    import hashlib
+
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
+    except OSError:
+        return None
+
+
 def study_status(folder: Path, names) -> list[dict]:
-    """Per study: ``fresh`` (its manifest's code fingerprint is the current code's and its files exist),
+    """Per study: ``fresh`` (its manifest's code fingerprint is the current code's, its files exist, and a report
+    of a script under ``studies/`` or ``benchmarks/`` was made by that script as it is now),
     ``stale`` (older code, or files missing) or ``stale (no manifest)`` (never regenerated with provenance).
 
     ``names`` first, then every other writer with a manifest in ``folder`` (the scripts under ``studies/`` and
@@ -341,6 +360,8 @@ def study_status(folder: Path, names) -> list[dict]:
             continue
         missing = [f for f in data.get("files", []) if not (Path(folder) / f).is_file()]
         fresh = data.get("code_fingerprint") == current and not missing
+        if data.get("script"):  # a script outside the package: its own text too (read from the repository root)
+            fresh = fresh and data.get("script_fingerprint") == file_fingerprint(data["script"])
         rows.append(
             {
                 "study": name,

@@ -6,15 +6,19 @@ import numpy as np
 import pandas as pd
 
 
-def markdown_table(df: pd.DataFrame, floatfmt: str = ".4g") -> str:
-    """A GitHub markdown table of ``df``; floats formatted with ``floatfmt``."""
+def markdown_table(df: pd.DataFrame, floatfmt: str = ".4g", missing: str = "n/a") -> str:
+    """A GitHub markdown table of ``df``; floats formatted with ``floatfmt``, a missing value (NaN) as ``missing``
+    (issue 38 item 7: a report's table printed `nan` where its text says what is missing)."""
     cols = list(df.columns)
     lines = ["| " + " | ".join(str(c) for c in cols) + " |", "|" + "---|" * len(cols)]
     for _, row in df.iterrows():
         cells = []
         for c in cols:
             v = row[c]
-            cells.append(format(v, floatfmt) if isinstance(v, (float, np.floating)) else str(v))
+            if isinstance(v, (float, np.floating)):
+                cells.append(missing if np.isnan(v) else format(v, floatfmt))
+            else:
+                cells.append(str(v))
         lines.append("| " + " | ".join(cells) + " |")
     if any(str(c) == "rms" or str(c).endswith("_rms") for c in cols):
         lines += ["", RMS_NOTE]

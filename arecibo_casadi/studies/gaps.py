@@ -192,7 +192,10 @@ def present(frame: pd.DataFrame, config: AreciboConfig) -> list[str]:
         "of mass at which the truss drag would have to act (eq. 5.23 puts it through the centre of mass), from "
         "the platform's condensed 6x6 stiffness at that wind's equilibrium.",
         "",
-        markdown_table(shown, ".4g"),
+        markdown_table(shown, ".4g", missing="none"),
+        "",
+        "_none: no value of that input alone, in its range, gives the thesis's number (needed_input); no ratio "
+        "where there is no value or ours is 0 (needed_over_ours)._",
         "",
     ]
     for row in frame.itertuples():
