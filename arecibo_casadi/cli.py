@@ -24,7 +24,7 @@ from pathlib import Path
 from arecibo_casadi.config.fields import AreciboConfig
 from arecibo_casadi.config.files import from_dotted
 from arecibo_casadi.config.presets import PRESETS, get_preset
-from arecibo_casadi.errors import AreciboError, ConfigError, ConvergenceError, IntegrationError
+from arecibo_casadi.errors import AreciboError, ConfigError
 from arecibo_casadi.infra.process import answer as _out
 
 #: the exit codes of every subcommand (README and `arecibo --help` print this table)
@@ -1935,26 +1935,11 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_INTERRUPTED
     except KeyboardInterrupt:
         return _interrupted()
-    except ConfigError as exc:
+    except AreciboError as exc:  # each class carries its exit code and its label (errors.py)
         if pending():
             return _interrupted()
-        print(f"arecibo: configuration error: {exc}", file=sys.stderr)
-        return 2
-    except ConvergenceError as exc:
-        if pending():
-            return _interrupted()
-        print(f"arecibo: no convergence: {exc}", file=sys.stderr)
-        return 3
-    except IntegrationError as exc:
-        if pending():
-            return _interrupted()
-        print(f"arecibo: integration failed: {exc}", file=sys.stderr)
-        return 5
-    except AreciboError as exc:
-        if pending():
-            return _interrupted()
-        print(f"arecibo: {exc}", file=sys.stderr)
-        return 4
+        print(f"arecibo: {exc.label}{exc}", file=sys.stderr)
+        return exc.exit_code
     except BrokenPipeError:
         _quiet_stdout()
         return EXIT_BROKEN_PIPE

@@ -8,7 +8,16 @@ from __future__ import annotations
 
 
 class AreciboError(Exception):
-    """Base class of every error raised by this package."""
+    """Base class of every error raised by this package.
+
+    Each class carries the ``arecibo`` command's exit code for it and the words that introduce its one line, so
+    that the command's error boundary is one ``except`` (issue 34 item 6); ``arecibo --help`` lists the codes.
+    """
+
+    #: the exit code of the ``arecibo`` command (4: any other package error)
+    exit_code = 4
+    #: the words before the message on stderr ("configuration error: ...")
+    label = ""
 
 
 class ConfigError(AreciboError, ValueError):
@@ -17,6 +26,9 @@ class ConfigError(AreciboError, ValueError):
     Raised before any CasADi graph is built. ``field`` is the dotted name of the
     offending field (for example ``platform.mass_kg``).
     """
+
+    exit_code = 2
+    label = "configuration error: "
 
     def __init__(self, field: str, value: object, valid: str, *, message: str | None = None):
         self.field = field
@@ -32,6 +44,9 @@ class ConvergenceError(AreciboError, RuntimeError):
     number of iterations, and the solver's own message.
     """
 
+    exit_code = 3
+    label = "no convergence: "
+
     def __init__(self, message: str, *, residual_norm: float, iterations: int, detail: str = ""):
         self.residual_norm = residual_norm
         self.iterations = iterations
@@ -44,6 +59,9 @@ class ConvergenceError(AreciboError, RuntimeError):
 
 class IntegrationError(AreciboError, RuntimeError):
     """A time integration failed; ``time_reached_s`` says how far it got."""
+
+    exit_code = 5
+    label = "integration failed: "
 
     def __init__(self, message: str, *, time_reached_s: float, detail: str = ""):
         self.time_reached_s = time_reached_s

@@ -613,3 +613,14 @@ def test_small_ones_of_the_third_pass(tmp_path, capsys):
     assert main(["calibrate", str(obs), "--json"]) == 0
     captured = capsys.readouterr()
     assert captured.err.startswith("arecibo: calibrating 1 field(s)") and json.loads(captured.out)
+
+
+def test_each_error_class_carries_a_documented_exit_code():
+    """Issue 34 item 6: the command's error boundary is one except; the codes it returns are the classes' own, and
+    each is one that `arecibo --help` documents."""
+    from arecibo_casadi import errors
+    from arecibo_casadi.cli import EXIT_CODES
+
+    classes = [errors.AreciboError, errors.ConfigError, errors.ConvergenceError, errors.IntegrationError]
+    assert [c.exit_code for c in classes] == [4, 2, 3, 5]
+    assert all(c.exit_code in EXIT_CODES for c in classes)
