@@ -42,6 +42,7 @@ def test_network_study_quick(tmp_path):
     assert abs(held.dz_dT_mm_per_K) < 1e-6 and held.d_jack_dT_N_per_K < 0
 
 
+@pytest.mark.study
 def test_failure_2020_study_quick(tmp_path):
     assert run_study("failure_2020", ["--quick", "--out", str(tmp_path)]) == 0
     text = (tmp_path / "failure_2020.md").read_text()
@@ -60,6 +61,7 @@ def test_failure_2020_study_quick(tmp_path):
     assert dynamic[change < 0.05].dynamic_amplification.isna().all()
 
 
+@pytest.mark.study
 def test_peers_study_quick(tmp_path):
     pytest.importorskip("moorpy")
     assert run_study("peers", ["--quick", "--out", str(tmp_path)]) == 0
@@ -67,6 +69,7 @@ def test_peers_study_quick(tmp_path):
     assert "Observed order: 2 (criterion" in text and "ours agrees with the catenary" in text
 
 
+@pytest.mark.study
 def test_optimise_attachment_quick(tmp_path):
     assert run_study("optimise_attachment", ["--quick", "--out", str(tmp_path)]) == 0
     text = (tmp_path / "optimise_attachment.md").read_text()
@@ -134,6 +137,7 @@ def test_thin_scripts_run_the_study_and_refuse_bad_options(tmp_path):
     assert len(r.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.study
 def test_report_stamp_and_status(tmp_path, monkeypatch, capsys):
     """A study stamps its report with the command and the code fingerprint; `arecibo study status` calls it fresh
     with the same code, stale with other code or with a file missing, and stale without a manifest."""
