@@ -18,19 +18,16 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from arecibo_casadi.config.presets import original  # noqa: E402
-from arecibo_casadi.report.tables import at_most, markdown_table, within, within_factor  # noqa: E402
+from arecibo_casadi.report.tables import markdown_table  # noqa: E402
 from arecibo_casadi.studies import finish_study, gaps, start_study, sweep_cases  # noqa: E402
+from arecibo_casadi.studies.claims import judge  # noqa: E402
 
 #: table 6.2 (test 19 has no speed in the text and is left out)
 TABLE_6_2_SPEEDS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 14, 15, 20, 25, 30)
 DIRECTIONS = tuple(range(0, 121, 15))
 TURBULENCE_SPEEDS = (0, 3, 6, 9, 12, 15)
 #: criteria of the comparisons with the thesis (stated in the reports beside each verdict)
-THESIS_NUMBER_TOL = 0.20  #: a number the thesis quotes ("about ...") agrees within 20 %
-QUADRATIC_FIT_TOL = 0.05  #: "fits a quadratic": every point within 5 % of the least-squares U^2 fit
-INSIGNIFICANT_M = 1.0e-3  #: "insignificant" error out of the focal plane: below 1 mm
-NEGLIGIBLE_SPREAD = 0.05  #: "a negligible effect" of the wind direction: a spread of at most 5 % of the mean
-SIGNIFICANTLY_LESS = 0.9  #: "significantly less": a ratio at most 0.9
+#: the criteria of the comparisons with the thesis are the claims table's (arecibo_casadi/studies/claims.py)
 #: the thesis gives no turbulence intensity; 0.15 is a typical value for open terrain at this height (our choice)
 TURBULENCE_INTENSITY = 0.15
 #: gust harmonics of the sweep's turbulent cases: 100 up to 1 Hz covers the platform modes (0.17-0.7 Hz) and keeps
@@ -232,7 +229,7 @@ def present_settle(res: dict, out, args, t0: float) -> int:
         "The thesis: 'the platform remains level and centered as it oscillates in a vertical motion'. Ours: the "
         f"largest error in the focal plane in any run is {level:.2g} m and the largest tilt "
         f"{rows.max_tilt_rad.max():.2g} rad; "
-        + at_most(level, 1e-6, "largest error in the focal plane in m")
+        + judge("6.6/settle-level", level)
         + " (a symmetric release stays centred and level to round-off).",
         "",
         f"With the cable damping of errata 3 alone the platform is still heaving by {thesis_p2p:.3g} m peak to peak "
@@ -241,9 +238,9 @@ def present_settle(res: dict, out, args, t0: float) -> int:
         f"{literal_p2p:.3g} m peak to peak at {span:g} s: "
         + ("more damping, as its larger coefficient says" if literal_p2p < thesis_p2p else "no more damping")
         + ". The millimetre level the thesis needed before a wind run, at the end of the span: errata 3 "
-        + at_most(thesis_p2p, 1e-3, "peak-to-peak heave in m")
+        + judge("6.6/settle-mm", thesis_p2p)
         + "; eq. 3.11 literal "
-        + at_most(literal_p2p, 1e-3, "peak-to-peak heave in m")
+        + judge("6.6/settle-mm", literal_p2p)
         + ". With a mass-proportional "
         "damping that vanishes at rest the settle ends on the rootfinder's equilibrium, which took "
         f"{1e3 * eq.solve_time_s:.2g} ms here instead (the literal law's equilibrium is the same: {abs(eq_literal.cm_position_m[2] - eq.cm_position_m[2]):.1g} m apart).",
@@ -317,6 +314,13 @@ def _wind_speed_claims(res: pd.DataFrame) -> dict:
     }
 
 
+def _hypothesis_lines(out) -> list[str]:
+    """The unshielded-frame drag hypothesis (gaps.drag_hypothesis), its CSV written into ``out``."""
+    hypothesis = gaps.drag_hypothesis(original())
+    hypothesis.to_csv(out / "wind_speed_drag_hypothesis.csv", index=False)
+    return gaps.present_hypothesis(hypothesis, original())
+
+
 def present_wind_speed(res: pd.DataFrame, out, args, t0: float) -> int:
     """Presenting: the CSV, figures and markdown of ``wind_speed`` from the swept results ``res``."""
     res.to_csv(out / "wind_speed.csv", index=False)
@@ -351,15 +355,14 @@ def present_wind_speed(res: pd.DataFrame, out, args, t0: float) -> int:
         f"| error in FP and tilt fit a quadratic in the speed | error in FP = {coef['error_in_fp_m']:.4g} U^2 m, "
         f"tilt = {coef['tilt_rad']:.4g} U^2 rad; largest deviation from the fit {100 * fit_err['error_in_fp_m']:.1f} % "
         f"and {100 * fit_err['tilt_rad']:.1f} % | "
-        f"{at_most(max(fit_err.values()), QUADRATIC_FIT_TOL, 'largest relative deviation from a U^2 fit')} |",
-        f"| tilt about 3.5e-4 rad at 20 m/s | {tilt20:.3g} rad (70 s average) | "
-        f"{within(tilt20, 3.5e-4, THESIS_NUMBER_TOL)} |",
+        f"{judge('6.7.1/quadratic', max(fit_err.values()))} |",
+        f"| tilt about 3.5e-4 rad at 20 m/s | {tilt20:.3g} rad (70 s average) | {judge('6.7.1/tilt-20', tilt20)} |",
         f"| peak tower deflection 6.2 mm at 30 m/s | {1e3 * defl30:.3g} mm read as the largest magnitude of the three "
-        f"towers | {within(defl30, 6.2e-3, THESIS_NUMBER_TOL)} |",
+        f"towers | {judge('6.7.1/tower-30', defl30)} |",
         f"| (the same) | {1e3 * defl30_inward:.3g} mm read as the thesis defines the peak: the signed maximum, "
-        f"positive toward the centre | {within(defl30_inward, 6.2e-3, THESIS_NUMBER_TOL)} |",
+        f"positive toward the centre | {judge('6.7.1/tower-30', defl30_inward)} |",
         f"| error out of the FP insignificant | {err_out:.3g} m at most | "
-        f"{at_most(err_out, INSIGNIFICANT_M, 'abs(error out of the FP) in m (insignificant read as 1 mm)')} |",
+        f"{judge('6.7.1/error-out-insignificant', err_out)} |",
         "",
         "Where our tilt at 20 m/s and tower motion at 30 m/s differ from the thesis's quoted numbers, the ratios are "
         "in the table. Both scale with the drag; the section below solves for the value each open input would need "
@@ -374,6 +377,7 @@ def present_wind_speed(res: pd.DataFrame, out, args, t0: float) -> int:
         "averages can use the rootfinder.",
         "",
         *gaps.present(gaps.compute(original()), original()),
+        *_hypothesis_lines(out),
         f"Run time: {time.perf_counter() - t0:.1f} s ({int(res.cached.sum())} of {len(res)} cases from the cache).",
         "",
     ]
@@ -430,11 +434,10 @@ def present_wind_direction(res: pd.DataFrame, out, args, t0: float) -> int:
         f"varies by {100 * spread_static:.2f} % over 0-120 deg (the three-fold symmetric stiffness is nearly isotropic "
         f"in the horizontal plane), the 70 s averages by {100 * spread:.1f} % (the transient after the ramp differs "
         "with direction). Steady: "
-        + at_most(spread_static, NEGLIGIBLE_SPREAD, "spread / mean of the steady error in the focal plane")
+        + judge("6.7.2/direction-negligible", spread_static)
         + "; averages: "
-        + at_most(spread, NEGLIGIBLE_SPREAD, "spread / mean of the 70 s average error in the focal plane")
-        + " (a negligible effect read as a spread of at most "
-        f"{100 * NEGLIGIBLE_SPREAD:g} % of the mean). The tensions and deflections swap between towers as the direction passes them; at "
+        + judge("6.7.2/direction-negligible", spread)
+        + ". The tensions and deflections swap between towers as the direction passes them; at "
         "60 deg T1 and T2 are equal (section 6.7.2), at 0 and 120 deg the pattern repeats with the towers relabelled.",
         "",
         f"Run time: {time.perf_counter() - t0:.1f} s.",
@@ -612,13 +615,15 @@ def present_upgraded(res: pd.DataFrame, out, args, t0: float) -> int:
         "",
         "| thesis says | ours | verdict (criterion) |",
         "|---|---|---|",
-        f"| equilibrium heights within 0.6 m | {abs(dz):.3f} m apart | {at_most(abs(dz), 0.6, 'height difference in m')} |",
+        f"| equilibrium heights within 0.6 m | {abs(dz):.3f} m apart | {judge('6.8/heights-0.6', abs(dz))} |",
         f"| upgraded error in FP significantly less | upgraded / original = {ratio_e:.3f} on average over the speeds "
-        f"| {at_most(ratio_e, SIGNIFICANTLY_LESS, 'ratio')} |",
+        f"| {judge('6.8/error-in-less', ratio_e)} |",
         f"| upgraded tilt significantly less | upgraded / original = {ratio_t:.3f} "
-        f"| {at_most(ratio_t, SIGNIFICANTLY_LESS, 'ratio')} |",
-        f"| error out of FP insignificant (0.01 mm) | at most {err_out_max:.3g} m "
-        f"| {within_factor(err_out_max, 1.0e-5, 3.0)} |",
+        f"| {judge('6.8/tilt-less', ratio_t)} |",
+        f"| error out of FP insignificant | at most {err_out_max:.3g} m "
+        f"| {judge('6.7.1/error-out-insignificant', err_out_max)} |",
+        f"| error out of FP of the order of 0.01 mm | at most {err_out_max:.3g} m "
+        f"| {judge('6.8/error-out-0.01mm', err_out_max)} |",
         "",
         "The upgraded platform is heavier (815 t), its mainstays carry 58 % more area (0.0289 against 0.01824 m^2) "
         "and its towers are stiffer (k_eff 1.98e7 against 1.34e7 N/m, docs/results/equilibrium.md): the horizontal "
@@ -719,10 +724,10 @@ def present_cases(res: dict, out, args, t0: float) -> int:
             md += [
                 "Thesis: in case B the random effects of turbulence show, but the motion stays of the order of "
                 f"millimetres. Ours: peak error in the focal plane {peak_in:.3g} mm, "
-                + at_most(peak_in, 10.0, "peak in-plane error in mm")
+                + judge("6.9/case-b-mm", peak_in)
                 + f"; out of the focal plane {peak_out:.3g} mm, "
-                + at_most(peak_out, 10.0, "peak out-of-plane error in mm")
-                + ". We read 'of the order of millimetres' as below 10 mm. The error out of the focal plane is the "
+                + judge("6.9/case-b-mm", peak_out)
+                + ". The error out of the focal plane is the "
                 "platform's vertical motion (its rms equals cm_z's in the table); its peak in steady wind (case A) is "
                 + (
                     f"{1e3 * abs(res['runs']['case_a'].indicators.loc['error_out_fp_m', 'peak']):.3g} mm"

@@ -12,9 +12,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from arecibo_casadi.report.tables import at_most, markdown_table, within  # noqa: E402
+from arecibo_casadi.report.tables import markdown_table  # noqa: E402
 from arecibo_casadi.studies import finish_study, start_study, sweep_cases  # noqa: E402
-from arecibo_casadi.studies.chapter6 import THESIS_NUMBER_TOL, chapter_header  # noqa: E402
+from arecibo_casadi.studies.chapter6 import chapter_header  # noqa: E402
+from arecibo_casadi.studies.claims import CLAIMS, judge  # noqa: E402
 from arecibo_casadi.sweep import preset_where_missing  # noqa: E402
 
 #: (variable, column, values, tests) of table 7.1; 10 m/s toward 0 deg unless the variable is the speed
@@ -61,8 +62,8 @@ X_LABELS = {
 }
 #: changes the thesis's text quotes (section, from-to): error in the focal plane, m
 THESIS_CHANGES = {
-    "cables.n_per_tower": (-0.8e-3, (3, 7), "section 7.2, tests 46-50"),
-    "tower_radius_m": (0.5e-3, (150, 270), "section 7.3, tests 51-55"),
+    "cables.n_per_tower": ("7.2/error-change", (3, 7)),
+    "tower_radius_m": ("7.3/error-change", (150, 270)),
 }
 #: relative change (last minus first, over the mean magnitude) below which a trend is called constant
 CONSTANT_BAND = 0.05
@@ -142,11 +143,12 @@ def _variable_section(res: pd.DataFrame, figs: pd.DataFrame, variable: str, colu
         "",
     ]
     if column in THESIS_CHANGES:
-        quoted, (lo, hi), where = THESIS_CHANGES[column]
+        key, (lo, hi) = THESIS_CHANGES[column]
+        quoted, where = CLAIMS[key].value, CLAIMS[key].section
         change = float(f.error_in_fp.iloc[-1] - f.error_in_fp.iloc[0])
         sections += [
             f"Thesis ({where}): from {lo:g} to {hi:g} the error in the focal plane changes by {1e3 * quoted:+.2g} mm. "
-            f"Ours: {1e3 * change:+.3g} mm; {within(change, quoted, THESIS_NUMBER_TOL)}.",
+            f"Ours: {1e3 * change:+.3g} mm; {judge(key, change)}.",
             "",
         ]
     if column == "towers.n_backstay":
@@ -250,10 +252,11 @@ def present(res: pd.DataFrame, out, args, t0: float) -> int:
         "",
         "Where we disagree, the numbers are in the sections below. The error out of the focal plane is at most "
         f"{1e3 * figs.error_out_fp.abs().max():.3g} mm in every case: the thesis called its trends constant "
-        "(insignificant); by our relative rule they are not constant, but none matters for the telescope. The wind-induced tower-top motion, "
+        "(insignificant); by our relative rule they are not constant; its size against the thesis's 'insignificant': "
+        f"{judge('6.7.1/error-out-insignificant', float(figs.error_out_fp.abs().max()))}. The wind-induced tower-top motion, "
         f"averaged over the 70 s, is at most {1e3 * figs.tower_deflection.max():.3g} mm in every case; its peak (the largest "
-        f"sample of the three towers) is {1e3 * peak_defl.max():.3g} mm, in test {peak_test}, against the 50.8 mm "
-        f"limit of the optimisation ({at_most(1e3 * peak_defl.max(), 50.8, 'peak tower-top motion in mm')}).",
+        f"sample of the three towers) is {1e3 * peak_defl.max():.3g} mm, in test {peak_test}, against the {CLAIMS['7.6/tower-limit'].value:g} mm "
+        f"limit of the optimisation ({judge('7.6/tower-limit', 1e3 * peak_defl.max())}).",
         "",
         "![sensitivity](sensitivity.png)",
         "",

@@ -24,10 +24,10 @@ import pandas as pd  # noqa: E402
 
 from arecibo_casadi import SteadyWind, original, plasma_rope, solve_equilibrium, upgraded  # noqa: E402
 from arecibo_casadi.model.geometry import derive, tower_stiffness  # noqa: E402
-from arecibo_casadi.report.tables import at_most, within  # noqa: E402
 from arecibo_casadi.report.tables import markdown_table as _md_table  # noqa: E402
 from arecibo_casadi.simulate.settle import settle  # noqa: E402
 from arecibo_casadi.studies import single_study_arguments  # noqa: E402
+from arecibo_casadi.studies.claims import CLAIMS, judge  # noqa: E402
 
 
 def depth_35(config, ea_n: float) -> dict | None:
@@ -165,7 +165,7 @@ def _figures_5_11_and_7(config, curve, cables, masses, out) -> list[str]:
         f"{cda_side:.4g} m^2 (normal to the vertical sides, 90 deg). The model's drag function, evaluated on a "
         "tilted platform, and eq. 5.22 written out here differ by at most "
         f"{gap:.1g} of the side value: "
-        + at_most(gap, 1e-6, "largest difference / side C_D A")
+        + judge("5.22/truss-drag", gap)
         + " (the 1 mm/s speed regularisation is what is left).",
         "",
     ]
@@ -294,7 +294,7 @@ def _depth_section(res: EquilibriumResults, out) -> list[str]:
         f" that choice: {h:.2f} m, not the thesis's \"approximately 35 m\". The thesis's 94 cm tower deflection"
         f" needs T = k_eff x 0.94 m = {d0.towers.k_used_n_per_m[0] * 0.94:.3e} N,"
         f" and we find T = {t1:.3e} N with {eq.tower_top_deflection_m[0] * 100:.1f} cm: "
-        + within(t1, d0.towers.k_used_n_per_m[0] * 0.94, 0.02)
+        + judge("4.3/deflection-94cm", t1, value=d0.towers.k_used_n_per_m[0] * 0.94)
         + f". With E A = {ea:.3e} N"
         f" (table 3.1, eq. 3.1) that tension is a strain of {strain:.4f}, and straight cables of"
         f" {d0.unstretched_length_m:.2f} m stretched that much over a span of {lh:.2f} m drop"
@@ -315,6 +315,10 @@ def _depth_section(res: EquilibriumResults, out) -> list[str]:
     return md
 
 
+#: table 7.2: the mainstays' effective areas for 3-7 cables per tower, m^2
+TABLE_7_2_AREAS_M2 = (0.014, 0.018, 0.023, 0.027, 0.032)
+
+
 def _k_eff_section(res: EquilibriumResults, out) -> list[str]:
     """The towers' effective stiffness (section 4.3): its tables and figures written into ``out``, its markdown returned."""
     o = original()
@@ -323,19 +327,26 @@ def _k_eff_section(res: EquilibriumResults, out) -> list[str]:
     st = tower_stiffness(o.towers)
     names = [t.name for t in o.towers.geometry]
     i4 = names.index("T4")
+    # (quantity, thesis, ours, claim): each row judged by its claim (the table 7.3 rows by their relative gap)
     k_rows = [
-        ("T4 k_bc [N/m]", 1.03e7, st.k_backstay_n_per_m[i4]),
-        ("T4 k_tower [N/m]", 4.57e5, st.k_tower_n_per_m[i4]),
-        ("T4 k_eff [N/m]", 1.08e7, st.k_eff_n_per_m[i4]),
+        ("T4 k_bc [N/m]", CLAIMS["4.3/T4-k_bc"].value, st.k_backstay_n_per_m[i4], "4.3/T4-k_bc"),
+        ("T4 k_tower [N/m]", CLAIMS["4.3/T4-k_tower"].value, st.k_tower_n_per_m[i4], "4.3/T4-k_tower"),
+        ("T4 k_eff [N/m]", CLAIMS["4.3/T4-k_eff"].value, st.k_eff_n_per_m[i4], "4.3/T4-k_eff"),
     ]
     thesis_73 = {0: 3.458e5, 1: 2.946e6, 3: 8.146e6, 5: 1.335e7, 7: 1.855e7, 9: 2.375e7}
     for n, v in thesis_73.items():
         k = tower_stiffness(o.replace(**{"towers.n_backstay": n}).towers).k_used_n_per_m[0]
-        k_rows.append((f"average k_eff, {n} backstays [N/m] (table 7.3)", v, k))
+        k_rows.append((f"average k_eff, {n} backstays [N/m] (table 7.3)", v, k, "7.3/k_eff-backstays"))
     ku = tower_stiffness(upgraded().towers).k_used_n_per_m[0]
-    k_rows.append(("upgraded average k_eff [N/m] (eq. 6.11)", 1.977e7, ku))
-    kdf = pd.DataFrame(k_rows, columns=["quantity", "thesis", "ours"])
+    k_rows.append(
+        ("upgraded average k_eff [N/m] (eq. 6.11)", CLAIMS["6.11/k_eff-upgraded"].value, ku, "6.11/k_eff-upgraded")
+    )
+    kdf = pd.DataFrame([r[:3] for r in k_rows], columns=["quantity", "thesis", "ours"])
     kdf["difference_%"] = 100 * (kdf["ours"] / kdf["thesis"] - 1)
+    kdf["verdict"] = [
+        judge(key, abs(ours / thesis - 1)) if CLAIMS[key].rule == "at_most" else judge(key, ours)
+        for _q, thesis, ours, key in k_rows
+    ]
     kdf.to_csv(out / "k_eff.csv", index=False)
     stiff = tower_stiffness(o.towers)
     t4 = o.towers.geometry[i4]
@@ -352,15 +363,19 @@ def _k_eff_section(res: EquilibriumResults, out) -> list[str]:
         _md_table(kdf),
         "",
         "The table 7.3 row for 5 backstays is printed 1.335E+03; we read 1.335E+07 (errata 9): ours "
-        + within(float(kdf.ours[kdf.quantity.str.contains("5 backstays")].iloc[0]), 1.335e7, 0.01)
+        + judge(
+            "7.3/k_eff-backstays", abs(float(kdf.ours[kdf.quantity.str.contains("5 backstays")].iloc[0]) / 1.335e7 - 1)
+        )
         + ". Table 7.3's"
         f" 0-backstay row (the tower alone) is matched by table 4.2's I = {o.towers.second_moment_m4:g} m^4 ("
-        + within(float(kdf.ours[kdf.quantity.str.contains(" 0 backstays")].iloc[0]), 3.458e5, 0.01)
+        + judge(
+            "7.3/k_eff-backstays", abs(float(kdf.ours[kdf.quantity.str.contains(" 0 backstays")].iloc[0]) / 3.458e5 - 1)
+        )
         + "), which is why the code keeps it; the T4 example's 4.57e5 N/m implies I = k H^3 / (3 E) = "
         f"{i_t4:.3g} m^4 ({100 * (i_t4 / o.towers.second_moment_m4 - 1):+.1f} %), and eq. 4.1 with the table's H and B, "
         f"(B H^3 + (H - B) B^3) / 12, gives {i_bh:.3g} m^4 (errata 17). The backstays are {ratio_lo:.0f} to {ratio_hi:.0f} times "
         "stiffer than the towers (the thesis: two orders of magnitude, read as at least 100 times: "
-        f"{int((ratios >= 100).sum())} of {len(ratios)} towers reach it), so the choice of I moves k_eff by "
+        f"{int((ratios >= 100).sum())} of {len(ratios)} towers reach it: {judge('4.3/two-orders', ratio_lo)}), so the choice of I moves k_eff by "
         f"{100 * keff_shift:.2g} % (I = {i_bh:.3g} against {o.towers.second_moment_m4:g} m^4)."
         f" The upgraded value differs by {100 * (ku / 1.977e7 - 1):+.2g} %: with the auxiliary backstays on the main "
         f"backstays' geometry we get {ku:.4e} N/m; the thesis does not say what geometry it gave them.",
@@ -391,12 +406,12 @@ def _presets_section(res: EquilibriumResults, out) -> list[str]:
         "",
         f"Upgraded and original heights differ by {abs(u.cm_position_m[2] - eq.cm_position_m[2]):.3f} m; the thesis says"
         " within 0.6 m (section 6.8): "
-        + at_most(abs(u.cm_position_m[2] - eq.cm_position_m[2]), 0.6, "height difference in m")
+        + judge("6.8/heights-0.6", abs(u.cm_position_m[2] - eq.cm_position_m[2]))
         + ". The plasma rope as run (six 2 in ropes, E = 37.4 GPa: "
         f"{_ea(o) / _ea(plasma_rope()):.2g} times less stiff"
         f" than the steel set, errata 11) carries {pr.tension_per_cable_n[0] / 1e6:.3f} MN per rope; eq. 7.2's rough"
         " estimate is 1.441 (printed kN, read MN, errata 10): ours "
-        + within(pr.tension_per_cable_n[0], 1.441e6, 0.05)
+        + judge("7.2/plasma-rope", pr.tension_per_cable_n[0])
         + "; the 2 in strand's strength is 1.579 MN. The"
         f" platform hangs {eq.cm_position_m[2] - pr.cm_position_m[2]:.2f} m lower.",
         "",
@@ -423,8 +438,11 @@ def _mass_and_cables_section(res: EquilibriumResults, out) -> list[str]:
         "",
         _md_table(mdf),
         "",
-        f"At 1000 t we find {mrows[-1][3] / 1e6:.3f} MN per cable; the thesis: approximately 4.5 MN, with the minimum"
-        " breaking strength 4.6439 MN (table 7.5) reached there. Figure 7.5: the height falls as the mass grows; "
+        f"At 1000 t we find {mrows[-1][4] / 1e6:.3f} MN per cable at most; the thesis: approximately 4.5 MN ("
+        + judge("7.5/tension-1000t", mrows[-1][4])
+        + f"), with the minimum breaking strength {o.cables.breaking_strength_n / 1e6:.5g} MN (table 7.5) reached there ("
+        + judge("7.5/strength-reached", mrows[-1][4] / o.cables.breaking_strength_n)
+        + "). Figure 7.5: the height falls as the mass grows; "
         f"ours {_trend(mdf.cm_z_m, 'falls')}.",
         "",
     ]
@@ -442,7 +460,9 @@ def _mass_and_cables_section(res: EquilibriumResults, out) -> list[str]:
         "",
         "Figures 7.1 and 7.2: the platform rises and the tension per cable falls as cables are added; ours: the "
         f"height {_trend(cdf.cm_z_m, 'rises')}, the tension per cable {_trend(cdf.tension_per_cable_n, 'falls')}. "
-        "The areas match table 7.2 (0.014 ... 0.032 m^2).",
+        "The areas against table 7.2's (0.014 ... 0.032 m^2): "
+        + judge("7.2/areas", float(np.max(np.abs(cdf.area_m2.to_numpy() - np.array(TABLE_7_2_AREAS_M2)))))
+        + ".",
         "",
     ]
     md += _figures_5_11_and_7(o, res.drag_curve, cdf, mdf, out)
@@ -501,9 +521,9 @@ def _inertia_section(res: EquilibriumResults, out) -> list[str]:
         "",
         f"A uniform equilateral slab of side 65.84 m and thickness 9.14 m gives Ixx = Iyy = {inertia[0]:.4e} and"
         f" Izz = {inertia[2]:.4e} kg m^2 at 550 t, against the CAD values 1.0316e8 and 1.9866e8 ("
-        + within(inertia[0], 1.0316e8, 1e-3)
+        + judge("5.3/inertia-xx", inertia[0])
         + "; "
-        + within(inertia[2], 1.9866e8, 1e-3)
+        + judge("5.3/inertia-zz", inertia[2])
         + "). It scales with"
         " mass, as tables 6.4 and 7.4 do except for their Iz entries at 815, 850 and 1000 t, which are a decade low"
         " (errata 8). Table 5.1's gross volume 34313 m^3 is twice the slab's b h w / 2 = 17157 m^3; the inertia does"
