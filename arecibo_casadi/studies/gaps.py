@@ -25,7 +25,8 @@ import pandas as pd
 from arecibo_casadi.config.fields import AreciboConfig
 from arecibo_casadi.equilibrium import solve_equilibrium
 from arecibo_casadi.model.wind import SteadyWind
-from arecibo_casadi.report.tables import at_most
+from arecibo_casadi.report.tables import markdown_table
+from arecibo_casadi.studies.claims import CLAIMS, judge
 
 #: the thesis's numbers: (metric, thesis value, wind speed m/s, section)
 TILT = ("tilt_rad", 3.5e-4, 20.0, "6.7.1: tilt about 3.5e-4 rad at 20 m/s")
@@ -35,6 +36,45 @@ ISA_SEA_LEVEL_DENSITY = 1.225  # kg/m^3, the ISA at sea level and 15 C
 TRUSS_CD_REFERENCE = 1.6  # EN 1991-1-4 fig. 7.33 at solidity 0.31 (Dlubal's worked example), flat-sided lattice
 #: a coefficient the thesis states itself is read as its input when within this share of the stated value
 STATED_SHARE = 0.25
+#: the single truss frame's drag coefficient (eq. 5.5 and 5.15: 1.18; the 1.9 of eq. 5.9 is 1.7 x 1.18 with shielding)
+SINGLE_FRAME_CD = 1.18
+#: the hypothesis that the thesis's runs used the unshielded frame value: eq. 5.10's aspect-ratio factor 0.96 x 1.18
+UNSHIELDED_FRAME_CD = 0.96 * SINGLE_FRAME_CD
+#: the claims the truss's side drag bears on, and how each is measured on the steady-wind equilibrium (the mean of
+#: a run: wind_speed.md sets the two side by side); the chapter 7 changes at the test matrix's 10 m/s
+#: (row name, claim, what is measured, counted in the joint verdict): the tower claim is a peak, so it is read on a
+#: 70 s run as wind_speed.md reads it (the thesis's own definition counted; the largest magnitude and the steady
+#: value shown beside it)
+DRAG_CLAIMS = (
+    ("tilt-20", "6.7.1/tilt-20", "tilt at 20 m/s, steady, rad", True),
+    (
+        "tower-30 (run, signed max)",
+        "6.7.1/tower-30",
+        "tower-top motion at 30 m/s, 70 s run: the signed maximum toward the centre (the thesis's peak), m",
+        True,
+    ),
+    (
+        "tower-30 (run, magnitude)",
+        "6.7.1/tower-30",
+        "tower-top motion at 30 m/s, 70 s run: the largest magnitude of the three towers, m",
+        False,
+    ),
+    ("tower-30 (steady)", "6.7.1/tower-30", "tower-top motion at 30 m/s, steady (the run's mean), m", False),
+    (
+        "error-change 3-7 cables",
+        "7.2/error-change",
+        "error in the FP at 7 minus 3 cables per tower, 10 m/s, steady, m",
+        True,
+    ),
+    (
+        "error-change 150-270 m",
+        "7.3/error-change",
+        "error in the FP at 270 minus 150 m tower radius, 10 m/s, steady, m",
+        True,
+    ),
+)
+#: the 70 s run of the tower claim: as the wind_speed sweep runs it (the wind ramped over 0.1-1.1 s, RK4)
+RUN_DURATION_S = 70.0
 
 
 def warm_site_density(altitude_m: float = 500.0, temperature_k: float = 303.15) -> float:
@@ -109,6 +149,63 @@ def _moment_arm(config: AreciboConfig, speed: float, target_tilt: float) -> dict
     }
 
 
+def _drag_claim_values(config: AreciboConfig) -> dict[str, float]:
+    """Our values of the :data:`DRAG_CLAIMS`, each from steady-wind equilibria of ``config``."""
+
+    def summary(c, speed):
+        return solve_equilibrium(c, SteadyWind(speed_m_s=speed)).summary()
+
+    def error_change(field, lo, hi):
+        return float(
+            summary(config.replace(**{field: hi}), 10.0)["error_in_fp_m"]
+            - summary(config.replace(**{field: lo}), 10.0)["error_in_fp_m"]
+        )
+
+    from arecibo_casadi.model.wind import Ramp, WindField
+    from arecibo_casadi.simulate import simulate
+
+    calm = np.asarray(summary(config, 0.0)["tower_top_deflection_m"])
+    at30 = np.asarray(summary(config, 30.0)["tower_top_deflection_m"])
+    eq = solve_equilibrium(config)
+    run = simulate(
+        config, WindField(mean=SteadyWind(speed_m_s=30.0), ramp=Ramp()), RUN_DURATION_S, integrator="rk4", reference=eq
+    )
+    towers = [c for c in run.indicators.index if c.startswith("tower_deflection_")]
+    return {
+        "tilt-20": float(summary(config, 20.0)["tilt_rad"]),
+        "tower-30 (run, signed max)": float(run.frame[towers].to_numpy().max()),
+        "tower-30 (run, magnitude)": float(np.abs(run.frame[towers].to_numpy()).max()),
+        "tower-30 (steady)": float(np.max(np.abs(at30 - calm))),
+        "error-change 3-7 cables": error_change("cables.n_per_tower", 3, 7),
+        "error-change 150-270 m": error_change("tower_radius_m", 150.0, 270.0),
+    }
+
+
+def drag_hypothesis(config: AreciboConfig, cd_side: float = UNSHIELDED_FRAME_CD) -> pd.DataFrame:
+    """Issue 38 item 13: does one truss side drag coefficient ``cd_side`` (by default the unshielded frame's
+    0.96 x 1.18) bring the claims it bears on into agreement **jointly**? One row per claim: ours with the
+    configuration's coefficient and with ``cd_side``, each judged by the claims table."""
+    base = _drag_claim_values(config)
+    hyp = _drag_claim_values(config.replace(**{"aero.cd_side": cd_side}))
+    rows = []
+    for name, key, measured, counted in DRAG_CLAIMS:
+        rows.append(
+            {
+                "claim": key,
+                "reading": name,
+                "measured": measured,
+                "counted": counted,
+                "thesis": CLAIMS[key].value,
+                "ours": base[name],
+                "ours_verdict": judge(key, base[name]),
+                "cd_side": cd_side,
+                "hypothesis": hyp[name],
+                "hypothesis_verdict": judge(key, hyp[name]),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
 def compute(config: AreciboConfig) -> pd.DataFrame:
     """One row per (thesis number, input): ours, the input's value in ours, and the value it would need alone."""
     rows = []
@@ -164,24 +261,31 @@ def _plausible(row, config: AreciboConfig) -> str:
         ok = lo <= v <= hi
         return f"{'plausible' if ok else 'implausible'} (criterion: within {lo:.3g}-{hi:.4g} kg/m^3)"
     if row.input.startswith("truss") or row.input.startswith("cable"):
-        stated = row.ours_input
-        ok = abs(v / stated - 1.0) <= STATED_SHARE
+        # the truss: both values the thesis prints in the chain, the shielded 1.9 (eq. 5.9) and the single frame's
+        # 1.18 (eq. 5.5, 5.15); the cables: the one it states
+        stated = (row.ours_input, SINGLE_FRAME_CD) if row.input.startswith("truss") else (row.ours_input,)
+        ok = any(abs(v / c - 1.0) <= STATED_SHARE for c in stated)
         extra = (
             f"; a lattice frame's force coefficient: {TRUSS_CD_REFERENCE:g}" if row.input.startswith("truss") else ""
         )
         return (
             f"{'plausible' if ok else 'implausible'} as a reading of the thesis (criterion: within "
-            f"{100 * STATED_SHARE:g} % of the {stated:g} it states{extra})"
+            f"{100 * STATED_SHARE:g} % of {' or '.join(f'{c:g}' for c in stated)}, which it states{extra})"
         )
+    # the arm keeps its sign: the hanging carriages put the centre of mass below the truss's mid-height, so a
+    # physical arm acts above it (0 < d <= half the depth); the thesis itself puts the drag through the centre
+    # (s. 5.5.4 and s. 5.7), so no arm is a reading of its runs
     half_depth = 0.5 * config.platform.depth_m
-    return at_most(abs(v), half_depth, "|moment arm| in m, half the truss depth") + (
-        "; plausible" if abs(v) <= half_depth else "; implausible"
+    ok = 0.0 < v <= half_depth
+    return (
+        f"{'plausible' if ok else 'implausible'} as physics (criterion 0 < d <= {half_depth:g} m, above the centre "
+        f"of mass within half the truss depth; measured {v:.3g} m); not a reading of the thesis, whose drag acts "
+        "through the centre of mass (s. 5.5.4, s. 5.7)"
     )
 
 
 def present(frame: pd.DataFrame, config: AreciboConfig) -> list[str]:
     """Markdown rows: the table, and per row whether the value needed is plausible."""
-    from arecibo_casadi.report.tables import markdown_table
 
     shown = frame[["thesis_claim", "thesis", "ours", "input", "ours_input", "needed_input", "needed_over_ours"]]
     lines = [
@@ -207,16 +311,16 @@ def present(frame: pd.DataFrame, config: AreciboConfig) -> list[str]:
             f"* The moment arm: the truss drag is {r.truss_drag_n:.4g} N at {TILT[2]:g} m/s; the tilt moves "
             f"{r.tilt_per_moment_rad_per_n_m:.3g} rad per N m, so the gap is a moment of {r.moment_needed_n_m:.4g} "
             f"N m, the drag acting {abs(r.needed_input):.3g} m {'above' if r.needed_input > 0 else 'below'} the "
-            "centre of mass. Where the truss's drag acts relative to the centre of mass is not in the thesis. The "
-            "platform's azimuth arm and feed carriages hang below the triangular truss, which suggests a centre of "
-            "mass below the truss's mid-height and its drag acting above it: the size of the arm is plausible, "
-            + ("its side is doubtful." if r.needed_input < 0 else "and so is its side.")
+            "centre of mass. The platform's azimuth arm and feed carriages hang below the triangular truss, which "
+            "puts the centre of mass below the truss's mid-height and its drag above it; the thesis puts the drag "
+            "through the centre of mass."
         )
     lines += [
         "",
         f"Ranges: air {ISA_SEA_LEVEL_DENSITY:g} kg/m^3 at sea level (ISA) to {warm_site_density():.3g} kg/m^3 for "
         "the ideal gas at the ISA pressure of 500 m (the platform's height above the sea) and 30 C; the drag "
-        "coefficients the thesis states (1.9 for the truss side, 1.2 for the cables), with a flat-sided lattice "
+        f"coefficients the thesis states (1.9 for the truss side, shielded, and {SINGLE_FRAME_CD:g} for one frame; 1.2 "
+        "for the cables), with a flat-sided lattice "
         f"frame's force coefficient, {TRUSS_CD_REFERENCE:g} at solidity 0.31 (EN 1991-1-4 fig. 7.33, as read in "
         "Dlubal's worked example, https://www.dlubal.com/en-US/support-and-learning/support/knowledge-base/001491), "
         "for scale.",
@@ -225,4 +329,38 @@ def present(frame: pd.DataFrame, config: AreciboConfig) -> list[str]:
     return lines
 
 
-__all__ = ["compute", "present"]
+def joint_verdict(hypothesis: pd.DataFrame) -> str:
+    """The hypothesis holds jointly when every claim it bears on agrees under it (each by the claims table)."""
+    counted = hypothesis[hypothesis.counted.astype(bool)]
+    agree = counted.hypothesis_verdict.str.startswith("agrees")
+    base = counted.ours_verdict.str.startswith("agrees")
+    holds = bool(agree.all())
+    failing = ", ".join(counted.reading[~agree.to_numpy()])
+    return (
+        f"{'holds' if holds else 'does not hold'} jointly (criterion: the {len(counted)} counted readings, one per "
+        f"claim, all agree under it; {int(agree.sum())} of {len(counted)} do with C_D = "
+        f"{hypothesis.cd_side.iloc[0]:.4g}, {int(base.sum())} with the configuration's"
+        + (f"; not: {failing}" if failing else "")
+        + ")"
+    )
+
+
+def present_hypothesis(hypothesis: pd.DataFrame, config: AreciboConfig) -> list[str]:
+    """Markdown: the unshielded-frame hypothesis (issue 38 item 13), its table and its joint verdict."""
+    cd = float(hypothesis.cd_side.iloc[0])
+    return [
+        f"### One truss drag for every claim: the unshielded frame, C_D = 0.96 x {SINGLE_FRAME_CD:g} = {cd:.4g}",
+        "",
+        f"The thesis prints {SINGLE_FRAME_CD:g} for a single frame (eq. 5.5, 5.15) and {config.aero.cd_side:g} for "
+        "the shielded side (eq. 5.9); the hypothesis is that its runs used the unshielded value with the aspect "
+        "ratio factor of eq. 5.10. Each claim the side drag bears on (the `measured` column says how), with ours "
+        f"(C_D = {config.aero.cd_side:g}) and with the hypothesis:",
+        "",
+        markdown_table(hypothesis.drop(columns=["cd_side"]), ".4g"),
+        "",
+        f"The hypothesis {joint_verdict(hypothesis)}.",
+        "",
+    ]
+
+
+__all__ = ["compute", "drag_hypothesis", "joint_verdict", "present", "present_hypothesis"]
