@@ -96,7 +96,9 @@ def test_record_study_quick(tmp_path):
     assert run_study("record", ["--quick", "--out", str(tmp_path)]) == 0
     text = (tmp_path / "record.md").read_text()
     figures = pd.read_csv(tmp_path / "record_figures.csv")
-    assert set(figures.status) == {"fitted", "predicted", "identity"}
+    assert set(figures.status) == {"fitted", "predicted", "identity", "remeasured"}
+    # the Dec 2007 jack ratio re-measures the fitted 2002 figure: never counted among the predictions
+    assert (figures[figures.figure.str.contains("second measurement")].status == "remeasured").all()
     assert (figures[figures.status == "fitted"].verdict == "fitted (not agreement)").all()
     judged = figures[figures.status != "fitted"]
     assert set(judged.verdict) <= {"agrees", "disagrees"} and judged.criterion.notna().all()

@@ -302,8 +302,10 @@ def _damping(res: ModalResults, out) -> list[str]:
         markdown_table(damping, ".3g"),
         "",
         "At rest the only damping is the cables' internal damping (critical-form, xi = 0.015 per element, "
-        f"errata 3): heave is damped at {rest.zeta_heave:.2g} of critical, yaw at {rest.zeta_yaw:.2g}, which is why "
-        "the thesis's 1500 s settle does not finish (docs/results/settle_chapter6.md). The wind's drag is linear in "
+        f"errata 3): heave is damped at {rest.zeta_heave:.2g} of critical, yaw at {rest.zeta_yaw:.2g}. "
+        "These are the rates of small motions about the equilibrium; the settle's large release decays faster than "
+        "this linear rate (measured in docs/results/settle_decay.md, which sets the two side by side), and still does "
+        "not finish in the thesis's 1500 s (docs/results/settle_chapter6.md). The wind's drag is linear in "
         "the relative velocity about the mean, so it adds damping; "
         + (
             "every platform mode's damping rises with the wind speed"

@@ -121,7 +121,9 @@ def _verdict(model: float, record: float, tolerance: float) -> tuple[str, float]
 
 
 def _figure(name, source, condition, record, model, unit, status, tolerance=None, criterion=None) -> dict:
-    """One row: ``status`` 'fitted', 'predicted', 'identity' (follows from other rows by a linear model's algebra)."""
+    """One row: ``status`` 'fitted', 'predicted', 'identity' (follows from other rows by a linear model's algebra)
+    or 'remeasured' (a second measurement of a fitted figure: its verdict tests the record's repeatability, not the
+    model, and is not counted among the predictions)."""
     row = {
         "figure": name,
         "source": source,
@@ -174,7 +176,7 @@ def _thermal_figures(cfg, response) -> list[dict]:
             JACK_RATIO_DEC07,
             response.jack_ratio,
             "in/in",
-            "predicted",
+            "remeasured",
             RATE_TOLERANCE,
         ),
         _figure(
@@ -420,6 +422,7 @@ def present(res: RecordResults, out: Path, command: str) -> Path:
         getattr(res, name).to_csv(out / f"record_{name}.csv", index=False)
     predicted = f[f.status == "predicted"]
     identities = f[f.status == "identity"]
+    remeasured = f[f.status == "remeasured"]
     thermal = res.thermal_causes
     record_rate = -STROKE_PER_F_2002_IN / JACK_RATIO_2002
     base_rate = float(thermal.height_in_per_f.iloc[0])
@@ -443,7 +446,8 @@ def present(res: RecordResults, out: Path, command: str) -> Path:
         f"disagree by their criteria; {len(identities)} identity ({_count(identities, 'agrees')} agrees): a figure "
         "that follows from two others by the algebra of any linear model (the 2002 fit's own three numbers hold "
         f"only two); {int((f.status == 'fitted').sum())} fitted figures (reproduced by construction, never counted "
-        "as agreement).",
+        f"as agreement); {len(remeasured)} remeasured ({_count(remeasured, 'agrees')} agrees): a second measurement of "
+        "a fitted figure, which tests the record's repeatability rather than the model.",
         "",
         markdown_table(
             f[
