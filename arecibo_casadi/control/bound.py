@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from arecibo_casadi.control.jacks import Jacks, quasi_static_outputs
+from arecibo_casadi.control.jacks import Jacks, output_vector, quasi_static_outputs
 from arecibo_casadi.errors import ConfigError, IntegrationError
 
 #: the objectives a bound minimises: the weight of each output (focus m, roll rad, pitch rad) per unit: the MPC's
@@ -75,10 +75,6 @@ class Schedule:
     setpoint: np.ndarray
 
 
-def _vector(seen: dict) -> np.ndarray:
-    return np.concatenate([[seen["focus_m"], seen["roll_rad"], seen["pitch_rad"]], seen["tiedown_n"]])
-
-
 def schedule(inputs, config, q0: np.ndarray, setpoint_p: np.ndarray, duration_s: float, step_s: float) -> Schedule:
     """:class:`Schedule` of a run's operation ``inputs`` (:class:`~arecibo_casadi.control.inputs.OperationInputs`)
     over ``duration_s`` every ``step_s``, from the static state ``q0``; ``setpoint_p`` the set point's parameters."""
@@ -92,18 +88,18 @@ def schedule(inputs, config, q0: np.ndarray, setpoint_p: np.ndarray, duration_s:
     for t in times:
         p = inputs.parameters_at(float(t))
         seen, q = quasi_static_outputs(config, system, p, q)
-        y_ff.append(_vector(seen))
+        y_ff.append(output_vector(seen))
         cols = []
         for k in range(n):
             dp = np.zeros_like(p)
             dp[inputs.stroke_index[k]] = h
             up, _ = quasi_static_outputs(config, system, p + dp, q)
             down, _ = quasi_static_outputs(config, system, p - dp, q)
-            cols.append((_vector(up) - _vector(down)) / (2 * h))
+            cols.append((output_vector(up) - output_vector(down)) / (2 * h))
         G.append(np.column_stack(cols))
     counts = np.array([inputs.p_base[inputs.index[f"tiedown{k}_count"]] for k in range(n)])
     setpoint, _ = quasi_static_outputs(config, system, setpoint_p, q0)
-    return Schedule(times, np.array(y_ff), np.array(G), counts, _vector(setpoint))
+    return Schedule(times, np.array(y_ff), np.array(G), counts, output_vector(setpoint))
 
 
 def night_schedule(config, track, temperature_ramp, duration_s: float, step_s: float = 60.0, jacks=None) -> Schedule:

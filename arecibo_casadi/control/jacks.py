@@ -82,6 +82,12 @@ def quasi_static_outputs(config, system, p: np.ndarray, guess: np.ndarray) -> tu
     return measure(system, np.concatenate([q, np.zeros_like(q)]), p), q
 
 
+def output_vector(seen: dict) -> np.ndarray:
+    """The controllers' outputs of a :func:`measure` dict as one vector: focus error (m), roll and pitch (rad),
+    then each corner's tiedown tension (N). The MPC and the bound stack their sensitivities in this order."""
+    return np.concatenate([[seen["focus_m"], seen["roll_rad"], seen["pitch_rad"]], seen["tiedown_n"]])
+
+
 @dataclass(frozen=True)
 class JackResponse:
     """The static response of a locked network's platform to its jacks and its temperature (issue 35; N43).

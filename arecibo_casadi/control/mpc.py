@@ -34,6 +34,8 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from arecibo_casadi.control.jacks import output_vector
+
 ARCSEC = math.pi / (180 * 3600)
 #: the QP solvers' options: OSQP (the default) is silent; qpOASES (as fast) prints its licence banner on first use,
 #: which would land in a command's output (and break --json)
@@ -87,7 +89,7 @@ class Mpc:
             e[k] = step_m
             up, _ = quasi_static_outputs(config, inputs.system, p0 + self._stroke_vector(inputs, e), q0)
             down, _ = quasi_static_outputs(config, inputs.system, p0 - self._stroke_vector(inputs, e), q0)
-            cols.append((self._vector(up) - self._vector(down)) / (2 * step_m))
+            cols.append((output_vector(up) - output_vector(down)) / (2 * step_m))
         self.G = np.column_stack(cols)
         index = inputs.index
         self.counts = np.array([inputs.p_base[index[f"tiedown{k}_count"]] for k in range(n)])
@@ -99,10 +101,6 @@ class Mpc:
         out = np.zeros_like(inputs.p_base)
         out[inputs.stroke_index] = strokes
         return out
-
-    @staticmethod
-    def _vector(seen: dict) -> np.ndarray:
-        return np.concatenate([[seen["focus_m"], seen["roll_rad"], seen["pitch_rad"]], seen["tiedown_n"]])
 
     def _weights(self, n: int) -> np.ndarray:
         return np.concatenate([[1 / self.focus_scale_m, 1 / self.tilt_scale_rad, 1 / self.tilt_scale_rad], np.zeros(n)])
@@ -149,7 +147,7 @@ class Mpc:
             seen, self._q = quasi_static_outputs(
                 self._config, self._inputs.system, self._inputs.parameters_at(t, np.zeros(n)), self._q
             )
-            self._preview[key] = self._vector(seen)
+            self._preview[key] = output_vector(seen)
         return self._preview[key]
 
     def initial_strokes(self, inputs) -> np.ndarray:
@@ -165,9 +163,9 @@ class Mpc:
         import time
 
         n, N, Ts = inputs.n_corners, self.horizon, self.period_s
-        y0 = self._vector(seen)
+        y0 = output_vector(seen)
         base = self.preview(t)
-        ys = self._vector(self.setpoint)
+        ys = output_vector(self.setpoint)
         # y_k = c_k + G (s_k - s_0),  c_k = y0 + ff_k - ff_0
         c = np.array([y0 + self.preview(t + Ts * (k + 1)) - base for k in range(N)])
         g = np.zeros(2 * n * N)
