@@ -854,14 +854,18 @@ def cmd_spectral(args) -> int:
     config = config_from_args(args)
     given = {"length_scale_m": args.length_scale, "spectrum": args.spectrum, "max_frequency_hz": args.max_frequency}
     turbulence = Turbulence(intensity=args.turbulence_intensity, **{k: v for k, v in given.items() if v is not None})
+    step = args.output_step
+    if not (math.isfinite(step) and 0 < step <= args.duration):
+        raise ConfigError("--output-step", step, f"a sampling step in (0, --duration = {args.duration:g}] s")
     out = ensure_writable_dir("--out", args.out) if args.out is not None else None
     wind = _wind(args)
     res = spectral_response(config, wind, turbulence, duration_s=args.duration, extra_damping_per_s=args.extra_damping)
+    st = res.extremes(step)
     fallback = False
     if out is not None:
-        out, fallback = _save_or_fallback(out, "spectral", res.save)
+        out, fallback = _save_or_fallback(out, "spectral", lambda d: res.save(d, step))
     if args.json:
-        emit_json(res.summary())
+        emit_json(res.summary(step, stats=st))
     else:
         print(
             f"{config.name}, {config.n_elements} elements per cable, {wind.speed_m_s:g} m/s toward "
@@ -869,21 +873,24 @@ def cmd_spectral(args) -> int:
             f"{turbulence.max_frequency_hz:g} Hz; {len(res.frequencies_hz)} frequencies, {res.solve_time_s:.3f} s",
             file=_out(),
         )
-        st = res.statistics
         width = max(len(n) for n in st.index)
         print(
-            f"{'output':<{width}}  {'mean':>13}  {'rms':>11}  {'nu, Hz':>8}  {'g':>5}  {'expected max':>13}",
+            f"{'output':<{width}}  {'mean':>13}  {'rms':>11}  {'nu, Hz':>8}  {'g':>5}  {'Davenport max':>13}  "
+            f"{'synthesis max':>13}  {'use':>9}",
             file=_out(),
         )
         for name, row in st.iterrows():
             print(
                 f"{name:<{width}}  {row['mean']:>13.6g}  {row['rms']:>11.4e}  {row.upcrossing_rate_hz:>8.4f}  "
-                f"{row.peak_factor:>5.2f}  {row.expected_max:>13.6g}",
+                f"{row.peak_factor:>5.2f}  {row.expected_max:>13.6g}  {row.synthesised_max:>13.6g}  "
+                f"{row.extreme_method:>9}",
                 file=_out(),
             )
         print(
-            f"expected extremes over {args.duration:g} s: mean + g rms, g Davenport's peak factor from the spectral "
-            "moments (a linear, Gaussian response)",
+            f"expected maxima over {args.duration:g} s of a linear, Gaussian response: Davenport's mean + g rms (g "
+            "from the spectral moments, independent up-crossings) and a Gaussian synthesis of each output's own "
+            f"spectrum sampled every {step:g} s (keeps a narrow band's clumped peaks); 'use' names Davenport's where "
+            "its assumption holds (clump fraction, docs/model.md N44), else the synthesis's",
             file=_out(),
         )
         print_warnings(res.warnings)
@@ -1691,6 +1698,13 @@ def _parser_spectral(add, sub) -> None:
     )
     p_sp.add_argument(
         "--extra-damping", type=float, default=0.0, metavar="PER_S", help="added mass-proportional damping, 1/s"
+    )
+    p_sp.add_argument(
+        "--output-step",
+        type=float,
+        default=0.1,
+        metavar="S",
+        help="sampling of the synthesised extremes, as a run's output step (default 0.1, the runs' default)",
     )
     p_sp.add_argument("--json", action="store_true", help="print one JSON object")
     p_sp.add_argument("--out", metavar="DIR", help="write statistics, spectra, transfer functions and a figure here")

@@ -273,6 +273,23 @@ class SpectralResponse:
             )
         return pd.DataFrame(rows).set_index("output")
 
+    def extremes(self, output_step_s: float = 0.1, *, records: int = 64):
+        """:attr:`statistics` with both expected maxima side by side (issue 37 item 2, in every face): Davenport's
+        (``expected_max``) and the Gaussian synthesis's (``synthesised_max``, the mean plus
+        :meth:`synthesised_maxima`'s excursion sampled every ``output_step_s``, with its ``synthesis_standard_error``),
+        and the one to use (``extreme_max``, ``extreme_method``): Davenport's where its assumption of independent
+        up-crossings holds (``davenport_holds``), else the synthesis's."""
+        if not (math.isfinite(output_step_s) and 0 < output_step_s <= self.duration_s):
+            raise ConfigError("output_step_s", output_step_s, f"a sampling step in (0, {self.duration_s:g}] s")
+        stats = self.statistics
+        synth = self.synthesised_maxima(output_step_s, records=records)
+        stats["synthesised_max"] = stats["mean"] + synth["expected_max_excursion"]
+        stats["synthesis_standard_error"] = synth["standard_error"]
+        holds = stats["davenport_holds"].astype(bool)
+        stats["extreme_max"] = np.where(holds, stats["expected_max"], stats["synthesised_max"])
+        stats["extreme_method"] = np.where(holds, "davenport", "synthesis")
+        return stats
+
     def transfer_frame(self):
         """Long DataFrame: frequency_hz, output, gust (u, v, w), real, imag, magnitude."""
         import pandas as pd
@@ -297,9 +314,9 @@ class SpectralResponse:
             data[f"{name}_psd"] = self.output_spectra[i]
         return pd.DataFrame(data)
 
-    def save(self, out_dir) -> list:
+    def save(self, out_dir, output_step_s: float | None = None) -> list:
         """Write ``statistics.csv``, ``spectra.csv``, ``transfer.csv``, ``spectra.png`` and ``summary.json`` into
-        ``out_dir``; the paths."""
+        ``out_dir``; the paths. With ``output_step_s`` the statistics carry :meth:`extremes`."""
         from pathlib import Path
 
         import matplotlib.pyplot as plt
@@ -311,7 +328,8 @@ class SpectralResponse:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         paths = [out / "statistics.csv", out / "spectra.csv", out / "transfer.csv", out / "spectra.png"]
-        self.statistics.to_csv(paths[0])
+        stats = self.statistics if output_step_s is None else self.extremes(output_step_s)
+        stats.to_csv(paths[0])
         file_done(paths[0])
         self.spectra_frame().to_csv(paths[1], index=False)
         file_done(paths[1])
@@ -322,14 +340,16 @@ class SpectralResponse:
         plt.close(fig)
         file_done(paths[3])
         paths.append(out / "summary.json")
-        paths[-1].write_text(dumps(self.summary(), indent=2))
+        paths[-1].write_text(dumps(self.summary(output_step_s, stats=stats), indent=2))
         file_done(paths[-1])
         return paths
 
-    def summary(self) -> dict:
+    def summary(self, output_step_s: float | None = None, *, stats=None) -> dict:
+        """The response as a JSON-ready dict; with ``output_step_s`` the statistics carry :meth:`extremes`."""
         from arecibo_casadi.infra.provenance import provenance
 
-        stats = self.statistics
+        if stats is None:
+            stats = self.statistics if output_step_s is None else self.extremes(output_step_s)
         return {
             "preset": self.config.name,
             "wind_speed_m_s": self.wind.speed_m_s,
@@ -342,7 +362,14 @@ class SpectralResponse:
             },
             "duration_s": self.duration_s,
             "n_frequencies": len(self.frequencies_hz),
-            "statistics": {name: {k: float(v) for k, v in row.items()} for name, row in stats.iterrows()},
+            "extremes_sampled_every_s": output_step_s,
+            "statistics": {
+                name: {
+                    k: (v if isinstance(v, str) else bool(v) if isinstance(v, (bool, np.bool_)) else float(v))
+                    for k, v in row.items()
+                }
+                for name, row in stats.iterrows()
+            },
             "solve_time_s": self.solve_time_s,
             "warnings": self.warnings,
             "provenance": provenance(
@@ -445,6 +472,7 @@ __all__ = [
     "clump_fraction",
     "linear_twin",
     "linearisation",
+    "twin_force_metrics",
     "peak_factor",
     "periodic_response",
     "spectral_response",
@@ -475,21 +503,43 @@ def periodic_response(
     state has no spin-up to wait for in its linear part (issue 37 item 1): exact for a linear model, and the
     linear twin of the run in time (item 3).
     """
+    lines = _gust_lines(config, field, equilibrium, extra_damping_per_s)
+    picked = slice(None) if rows is None else np.asarray(rows, dtype=int)
+    coefficients = lines.V[picked] @ lines.modal  # (rows, m): each line's complex amplitude in each state row
+    return equilibrium.state[picked][:, None] + _sum_lines(coefficients, lines.omega, times_s, chunk)
+
+
+@dataclass(frozen=True)
+class _GustLines:
+    """The linearisation about a steady-wind equilibrium and a run's gust lines in its modes (one eigen-solve)."""
+
+    V: np.ndarray  #: A's eigenvectors
+    modal: np.ndarray  #: (n, m): each line's complex amplitude in each mode
+    omega: np.ndarray  #: the lines' angular frequencies, rad/s
+    W: np.ndarray  #: (3, m): the lines' complex gust amplitudes
+    C: np.ndarray  #: outputs per state (output_names)
+    D: np.ndarray  #: outputs per gust velocity
+
+
+def _gust_lines(config, field, equilibrium, extra_damping_per_s: float = 0.0) -> _GustLines:
     structure = structure_of(config)
     p = np.array(equilibrium_parameters(equilibrium), dtype=float)
     p[structure.parameter_layout.index["extra_damping_per_s"]] = extra_damping_per_s
-    A, B, _, _ = (np.asarray(m) for m in linearisation(structure)(equilibrium.state, field.mean.vector(), p))
+    A, B, C, D = (np.asarray(m) for m in linearisation(structure)(equilibrium.state, field.mean.vector(), p))
     lam, V = np.linalg.eig(A)
     f, W = field.turbulence.lines(field.mean)
     omega = 2.0 * math.pi * f
-    modal = np.linalg.solve(V, B @ W) / (1j * omega[None, :] - lam[:, None])  # (n, m): each line in each mode
+    modal = np.linalg.solve(V, B @ W) / (1j * omega[None, :] - lam[:, None])
+    return _GustLines(V, modal, omega, W, C, D)
+
+
+def _sum_lines(coefficients: np.ndarray, omega: np.ndarray, times_s, chunk: int = 256) -> np.ndarray:
+    """Re(sum_j c_j e^{i w_j t}) for each row of ``coefficients`` at each time, ``chunk`` times at a time."""
     times = np.atleast_1d(np.asarray(times_s, dtype=float))
-    picked = slice(None) if rows is None else np.asarray(rows, dtype=int)
-    coefficients = V[picked] @ modal  # (rows, m): each line's complex amplitude in each state row
     out = np.empty((coefficients.shape[0], times.size))
     for a in range(0, times.size, chunk):
         out[:, a : a + chunk] = (coefficients @ np.exp(1j * np.outer(omega, times[a : a + chunk]))).real
-    return equilibrium.state[picked][:, None] + out
+    return out
 
 
 #: the run metrics that are state components, and where they sit: (the centre of mass's slice or the Euler angles',
@@ -504,13 +554,35 @@ TWIN_METRICS = {
 }
 
 
+def twin_force_metrics(config: AreciboConfig) -> dict[str, int]:
+    """The run metrics of the tower-top forces (``tower_top_tension_t1_main_n``) and their rows among the
+    linearisation's outputs (:func:`output_names`): each chain's force on its tower top."""
+    names = output_names(config)
+    return {
+        "tower_top_tension_" + name[len("tower_top_force_") :]: i
+        for i, name in enumerate(names)
+        if name.startswith("tower_top_force_")
+    }
+
+
 def linear_twin(simulation, equilibrium: Equilibrium) -> dict[str, np.ndarray]:
     """The run's linear twin (issue 37 item 3): the same gust lines through the linearised model about the run's
-    steady-wind ``equilibrium``, at the run's output times, for every metric of :data:`TWIN_METRICS` (metric ->
-    values). Exact for a linear model started in its periodic state (``start='stationary'``): the nonlinear run and
-    its twin then differ by the nonlinear terms alone, seed by seed."""
-    structure = structure_of(simulation.config)
-    lay = structure.state_layout
+    steady-wind ``equilibrium``, at the run's output times, for every metric of :data:`TWIN_METRICS` and every
+    tower-top force of :func:`twin_force_metrics` (the linearised output y0 + C dx + D gust) (metric -> values).
+    Exact for a linear model started in its periodic state (``start='stationary'``): the nonlinear run and its twin
+    then differ by the nonlinear terms alone, seed by seed."""
+    config = simulation.config
+    lay = structure_of(config).state_layout
     rows = [getattr(lay, part).start + k for part, k in TWIN_METRICS.values()]
-    x = periodic_response(simulation.config, simulation.wind, equilibrium, simulation.times_s, rows=rows)
-    return dict(zip(TWIN_METRICS, x, strict=True))
+    lines = _gust_lines(config, simulation.wind, equilibrium)
+    times = simulation.times_s
+    states = equilibrium.state[rows][:, None] + _sum_lines(lines.V[rows] @ lines.modal, lines.omega, times)
+    out = dict(zip(TWIN_METRICS, states, strict=True))
+    forces = twin_force_metrics(config)
+    if forces:
+        idx = np.array(list(forces.values()))
+        # the outputs' lines: through the states (C V modal) and straight from the gusts (D W)
+        coefficients = lines.C[idx] @ lines.V @ lines.modal + lines.D[idx] @ lines.W
+        y0 = np.asarray(equilibrium.tower_top_tension_n, dtype=float)[idx - 6]
+        out.update(zip(forces, y0[:, None] + _sum_lines(coefficients, lines.omega, times), strict=True))
+    return out

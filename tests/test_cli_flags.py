@@ -142,6 +142,8 @@ FLAGS = {
         "--max-frequency": ([], "1", "call"),
         "--duration": ([], "300", "call"),
         "--extra-damping": ([], "0.5", "call"),
+        # the synthesised extremes' sampling: tests/test_spectral.py::test_the_command_prints_json_writes_its_folder...
+        "--output-step": ([], "0.5", "output"),
         "--json": ([], None, "output"),
         "--out": ([], "DIR", "output"),
     },

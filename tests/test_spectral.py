@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import arecibo_casadi as ac
+from arecibo_casadi.errors import ConfigError
 from arecibo_casadi.model.wind import Turbulence, WindField
 from arecibo_casadi.spectral import frequency_grid, peak_factor, spectral_response, transfer
 
@@ -129,6 +130,17 @@ def test_the_command_prints_json_writes_its_folder_and_refuses_calm_air(tmp_path
     assert cli.main(["spectral", "--wind-speed", "10", "--json", "--out", str(tmp_path / "sp")]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["statistics"]["cm_along_m"]["rms"] > 0 and summary["provenance"]["config"]["name"] == "original"
+    # both maxima, the one to use, and the step they were sampled at (issue 37 item 2 in every face)
+    heave = summary["statistics"]["cm_z_m"]
+    assert heave["extreme_method"] in ("davenport", "synthesis") and isinstance(heave["davenport_holds"], bool)
+    assert summary["extremes_sampled_every_s"] == 0.1 and heave["synthesised_max"] > heave["mean"]
+    assert "synthesised_max" in (tmp_path / "sp" / "statistics.csv").read_text().splitlines()[0]
+    assert cli.main(["spectral", "--wind-speed", "10", "--output-step", "0.5", "--json"]) == 0
+    coarse = json.loads(capsys.readouterr().out)
+    assert coarse["extremes_sampled_every_s"] == 0.5
+    assert coarse["statistics"]["cm_z_m"]["synthesised_max"] != heave["synthesised_max"]
+    assert cli.main(["spectral", "--wind-speed", "10", "--output-step", "-1"]) == 2
+    assert "--output-step" in capsys.readouterr().err
     assert {p.name for p in (tmp_path / "sp").iterdir()} >= {"statistics.csv", "spectra.csv", "spectra.png"}
     assert cli.main(["spectral"]) == 2
     assert "wind.speed_m_s" in capsys.readouterr().err
@@ -196,3 +208,21 @@ def test_a_stationary_start_has_no_spin_up():
         assert sim.summary()["start"] == start
     assert max(gaps["stationary"]) < 0.02, gaps
     assert min(gaps["mean_wind"]) > 0.5, gaps
+
+
+def test_the_extremes_set_both_maxima_side_by_side_and_pick_by_the_clump_fraction():
+    """Issue 37 item 2 in every face: `arecibo spectral` and the API give Davenport's and the synthesis's maxima,
+    and use Davenport's only where its independent up-crossings hold."""
+    res = spectral_response(ac.original(), WIND, Turbulence(intensity=0.1))
+    st = res.extremes(0.1)
+    for col in ("expected_max", "synthesised_max", "synthesis_standard_error", "extreme_max", "extreme_method"):
+        assert col in st
+    holds = st.davenport_holds.astype(bool)
+    assert (st.extreme_max[holds] == st.expected_max[holds]).all()
+    assert (st.extreme_max[~holds] == st.synthesised_max[~holds]).all()
+    assert set(st.extreme_method) <= {"davenport", "synthesis"}
+    # the synthesis's maximum lies above the mean and, for a narrow band, below Davenport's
+    moving = st.rms > 0
+    assert (st.synthesised_max[moving] > st["mean"][moving]).all()
+    with pytest.raises(ConfigError, match="output_step_s"):
+        res.extremes(0.0)

@@ -31,6 +31,7 @@ from arecibo_casadi.spectral import (
     peak_factor,
     spectral_response,
     transfer,
+    twin_force_metrics,
 )
 
 
@@ -93,12 +94,20 @@ def test_the_linear_twin_is_the_spectral_path_line_by_line(short_case):
     # the spectral path: each line through H(f) (per m/s along, across and up the wind), Parseval for the mean square
     H = transfer(*spec.modal_form, f)
     y = np.einsum("fyk,kf->fy", H, field.mean.axes() @ W)
-    for metric, output in (("cm_x_m", "cm_along_m"), ("cm_z_m", "cm_z_m"), ("psi_rad", "psi_rad")):
+    forces = twin_force_metrics(cfg)
+    pairs = [("cm_x_m", "cm_along_m"), ("cm_z_m", "cm_z_m"), ("psi_rad", "psi_rad")]
+    # the tower-top forces: the linearised output, through the states and straight from the gusts (issue 37: the
+    # Monte Carlo's force verdicts had no twin)
+    pairs += [(metric, "tower_top_force_" + metric[len("tower_top_tension_") :]) for metric in forces]
+    for metric, output in pairs:
         j = spec.outputs.index(output)
         expected = math.sqrt(0.5 * np.sum(np.abs(y[:, j]) ** 2))
         x = twin[metric]
-        assert np.sqrt(np.mean((x - np.mean(x)) ** 2)) == pytest.approx(expected, rel=1e-6)
-    assert set(twin) == set(TWIN_METRICS)
+        assert np.sqrt(np.mean((x - np.mean(x)) ** 2)) == pytest.approx(expected, rel=1e-6), metric
+    assert set(twin) == set(TWIN_METRICS) | set(forces) and forces
+    # the forces' twin sits about the steady-wind tension
+    for metric, i in forces.items():
+        assert np.mean(twin[metric]) == pytest.approx(steady.tower_top_tension_n[i - 6], rel=1e-2)
 
 
 def test_paired_seeds_are_unbiased_where_the_model_is_nearly_linear():
