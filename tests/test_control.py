@@ -98,7 +98,8 @@ def test_a_temperature_ramp_ends_at_the_equilibrium_of_its_temperature(expanding
 
 def test_the_mpc_respects_every_limit_at_every_step():
     """A dome sweeping 2 -> 14 degrees under the MPC: every stroke within the travel, every stroke's rate within the
-    jacks', every tiedown within its jacks' force and (where it can be, this light dome) above 5 kips."""
+    jacks', every tiedown within its jacks' force and (where it can be, this light dome) each corner above 5 kips (the sum of its cables, as the record reads
+    its floor)."""
     jacks = Jacks()
     cfg = LOCKED.replace(**DOME)
     track = Track((0.0, 300.0, 900.0), (0.0, 0.0, 20.0), (2.0, 14.0, 14.0))
@@ -113,7 +114,8 @@ def test_the_mpc_respects_every_limit_at_every_step():
     assert np.max(np.abs(strokes)) > 1e-3  # it does move them
     tiedowns = f[[c for c in f.columns if c.startswith("tension_per_real_cable_") and "tiedown" in c]].to_numpy()
     assert np.max(tiedowns) <= jacks.max_force_n
-    assert np.min(tiedowns) >= 5 * KIP_N
+    per_corner = cfg.network.tiedowns_per_corner
+    assert np.min(tiedowns) * per_corner >= jacks.min_tension_n == 5 * KIP_N
     decisions = run.extras["decisions"]
     assert len(decisions) == 15 and all(0 < d["qp_solve_s"] <= d["decide_s"] for d in decisions)
 

@@ -51,7 +51,7 @@ class Bound:
     strokes_m: np.ndarray  #: (times, corners)
     focus_m: np.ndarray  #: focus error less the set point's
     tilt_rad: np.ndarray  #: sqrt(roll^2 + pitch^2)
-    tiedown_per_cable_n: np.ndarray  #: (times, corners)
+    tiedown_per_corner_n: np.ndarray  #: (times, corners): each corner's tension, the sum of its cables
     slack_kips: float  #: the largest shortfall below the tiedowns' floor the QP needed (0: the floor held)
 
     @property
@@ -167,7 +167,7 @@ def jack_bound(sched: Schedule, jacks: Jacks, objective: str = "mpc", rho: float
     travel = jacks.travel_m / mm
     lba_moves, uba_moves = np.full(m, -step), np.full(m, step)
     lba_moves[:n], uba_moves[:n] = -travel, travel  # the set-up before the night: any stroke
-    floor = np.tile(jacks.min_tension_n * sched.counts / kip, K) - ff
+    floor = np.full(m, jacks.min_tension_n / kip) - ff  # a corner's floor (the sum of its cables)
     ceiling = np.tile(jacks.max_force_n * sched.counts / kip, K) - ff
     inf = np.full(m, np.inf)
     lba = np.concatenate([lba_moves, floor, -inf])
@@ -191,7 +191,7 @@ def jack_bound(sched: Schedule, jacks: Jacks, objective: str = "mpc", rho: float
         strokes_m=s,
         focus_m=y[:, 0] - sched.setpoint[0],
         tilt_rad=np.hypot(y[:, 1], y[:, 2]),
-        tiedown_per_cable_n=y[:, 3:] / sched.counts,
+        tiedown_per_corner_n=y[:, 3:],
         slack_kips=float(np.max(x[m:])) if m else 0.0,
     )
 

@@ -18,7 +18,8 @@ INCH_M = 0.0254
 KIP_N = 4448.2216
 #: a short ton-force, N
 TON_N = 2000 * 4.4482216
-#: the observatory's threshold under which a tiedown counts as slack for its pointing fits, N (5 kips)
+#: the observatory's threshold under which a tiedown counts as slack for its pointing fits, N (5 kips), read per
+#: corner as the observatory's tensions are (the sum of a corner's cables: cablecatenary_mar06; issue 35 item 4)
 SLACK_N = 5.0 * KIP_N
 
 
@@ -30,7 +31,9 @@ class Jacks:
     either way from the locked reference; no figure was found: 0.3 m (12 in) is an assumption, larger than the
     2 in of platform motion of the 10 F of an evening (1 in per 5 F, docs/model.md N40). ``rate_m_s``: the
     record gives a move of about 45 s for the loop's 0.05 in dead band; read as a stroke rate, 0.05 in per 45 s
-    (an assumption: the record gives no jack speed).
+    (an assumption: the record gives no jack speed). ``min_tension_n``: the floor of a **corner's** tension (the
+    sum of its cables, as the record reads its 5 kips; it was per cable, twice the record's floor at two cables a
+    corner); ``max_force_n`` is per jack, so a corner's ceiling is its cables' count times it.
     """
 
     travel_m: float = 12 * INCH_M

@@ -59,7 +59,7 @@ class Mpc:
     tilt_scale_rad: float = 10 * ARCSEC
     stroke_scale_m: float = 1e-3
     rho: float = 1e-3
-    #: kept from the tiedowns' 5 kips, per cable (N): the prediction is linear, the margin covers its error
+    #: kept above a corner's 5 kips (N): the prediction is linear, the margin covers its error
     tension_margin_n: float = 2.0 * 4448.2216
     #: the weight of a kip of tiedown tension below the floor (against an output error of one scale)
     slack_weight: float = 1.0e4
@@ -179,7 +179,8 @@ class Mpc:
         uba_moves = np.full(n * N, step)
         lba_moves[:n] += strokes
         uba_moves[:n] += strokes
-        lo = (inputs.jacks.min_tension_n + self.tension_margin_n) * self.counts
+        # the floor is a corner's (the sum of its cables, as the record reads its 5 kips), the ceiling per jack
+        lo = np.full(n, inputs.jacks.min_tension_n + self.tension_margin_n)
         hi = inputs.jacks.max_force_n * self.counts
         td = np.concatenate([c[k, 3:] - self.G[3:] @ strokes for k in range(N)])
         inf = np.full(n * N, np.inf)

@@ -111,13 +111,14 @@ def sky_rows(cfg, azimuths, zeniths, steps) -> list[dict]:
             pose = {"instruments.azimuth_deg": float(az), "instruments.dome_zenith_deg": float(za)}
             eq = solve_equilibrium(cfg.replace(**pose))
             bare = solve_equilibrium(cfg.replace(**pose, **{"instruments.dome_mass_kg": 0.0}))
-            per_cable = eq.tiedown_tension_n / cfg.network.tiedowns_per_corner / KIP_N
+            # each corner's tension, the sum of its cables, as the record reads its 5 kips (issue 35 item 4)
+            per_corner = eq.tiedown_tension_n / KIP_N
             row = {"azimuth_deg": az, "zenith_deg": za}
-            row.update({f"tiedown_t{k + 1}_kips": float(v) for k, v in enumerate(per_cable)})
+            row.update({f"tiedown_t{k + 1}_kips": float(v) for k, v in enumerate(per_corner)})
             row.update(
                 {
-                    "min_tiedown_kips": float(per_cable.min()),
-                    "slack": bool(per_cable.min() < SLACK_N / KIP_N),
+                    "min_tiedown_kips": float(per_corner.min()),
+                    "slack": bool(per_corner.min() < SLACK_N / KIP_N),
                     "max_utilisation": eq.max_utilisation["utilisation"],
                     "most_utilised": eq.max_utilisation["cable"],
                     "tilt_arcsec": eq.tilt_rad / ARCSEC,
@@ -207,7 +208,7 @@ def bound_rows(cfg, duration_s: float) -> pd.DataFrame:
                 "objective_value": float(np.mean((b.focus_m / 0.5e-3) ** 2 + (tilt / 10.0) ** 2)),
                 "focus_rms_mm": 1e3 * b.focus_rms_m,
                 "tilt_rms_arcsec": float(np.sqrt(np.mean(tilt**2))),
-                "min_tiedown_kips": float(b.tiedown_per_cable_n.min() / KIP_N),
+                "min_tiedown_kips": float(b.tiedown_per_corner_n.min() / KIP_N),
                 "max_stroke_mm": 1e3 * float(np.max(np.abs(b.strokes_m))),
                 "floor_shortfall_kips": b.slack_kips,
             }
@@ -261,7 +262,10 @@ def _night_row(run, setpoint: dict, wall_s: float) -> tuple[dict, pd.DataFrame]:
     f = run.frame
     focus = f["focus_error_m"].to_numpy() - setpoint["focus_error_m"]
     tilt = f["tilt_rad"].to_numpy() / ARCSEC
-    td = f[[c for c in f.columns if c.startswith("tension_per_real_cable_") and "tiedown" in c]].to_numpy() / KIP_N
+    # each corner's tension (its cables' count times the per-cable tension), as the record reads its 5 kips
+    per_corner = run.config.network.tiedowns_per_corner
+    td = f[[c for c in f.columns if c.startswith("tension_per_real_cable_") and "tiedown" in c]].to_numpy()
+    td = td * per_corner / KIP_N
     stroke_cols = [c for c in f.columns if c.startswith("stroke")]
     strokes = f[stroke_cols].to_numpy()
     decisions = run.extras.get("decisions", [])
@@ -290,7 +294,7 @@ def _night_row(run, setpoint: dict, wall_s: float) -> tuple[dict, pd.DataFrame]:
         "wall_s": wall_s,
         "focus_goal": at_most(1e3 * focus_rms, 1e3 * GOAL_FOCUS_RMS_M, "focus error rms, mm"),
         "tilt_goal": at_most(float(tilt.max()), GOAL_TILT_ARCSEC, "tilt, arcsec, at every sample"),
-        "tiedown_goal": at_least(float(td.min()), SLACK_N / KIP_N, "lowest tiedown, kips per cable"),
+        "tiedown_goal": at_least(float(td.min()), SLACK_N / KIP_N, "lowest tiedown, kips per corner"),
         "solve_goal": at_most(1e3 * max(solve), 1e3 * GOAL_SOLVE_S, "each QP solve, CPU ms") if solve else "",
     }
     keep = slice(None, None, int(round(10.0 / OUTPUT_STEP_S)))
@@ -357,7 +361,7 @@ def _sky_figure(res: OperationsResults, out: Path, plt) -> None:
     az = sorted(sky["azimuth_deg"].unique())
     za = sorted(sky["zenith_deg"].unique())
     panels = (
-        ("min_tiedown_kips", "lowest tiedown, kips per cable"),
+        ("min_tiedown_kips", "lowest tiedown, kips per corner"),
         ("tilt_arcsec", "tilt, arcsec"),
         ("focus_change_mm", "focus change from the zenith, mm"),
         ("pointing_arcsec", "pointing error, arcsec"),
@@ -512,7 +516,7 @@ def _sky_lines(res: OperationsResults) -> list[str]:
         "![sky maps](operations_sky.png)",
         "",
         f"{len(sky)} static states (`solve_equilibrium` at each arm azimuth and dome zenith angle). Slack (below 5 "
-        f"kips per cable) at {len(slack)} of them; the lowest tiedown {worst['min_tiedown_kips']:.2f} kips at "
+        f"kips per corner, the sum of its cables) at {len(slack)} of them; the lowest tiedown {worst['min_tiedown_kips']:.2f} kips at "
         f"azimuth {worst['azimuth_deg']:g}, zenith {worst['zenith_deg']:g} deg. The largest cable utilisation over "
         f"the sky: {sky['max_utilisation'].max():.4f} ({sky.loc[sky['max_utilisation'].idxmax(), 'most_utilised']}); "
         f"at the zenith {sky[sky['zenith_deg'] == 0]['max_utilisation'].max():.4f}. `pointing_massless_arcsec` is "
@@ -542,7 +546,7 @@ def _sky_lines(res: OperationsResults) -> list[str]:
         "of kips as the dome swept in zenith angle; the logs themselves were not found in the stored material, "
         "so no number of ours is set beside one. What the maps show against the record's words: the tiedowns' "
         f"swing over the sky here is {sky['min_tiedown_kips'].max() - sky['min_tiedown_kips'].min():.1f} kips per "
-        "cable (lowest tiedown), tens of kips, and the slack states lie where the record puts them, with the dome "
+        "corner (lowest tiedown), and the slack states lie where the record puts them, with the dome "
         "at high zenith angle in front of a corner. Both follow from the fit above, so neither is an agreement.",
         "",
     ]
@@ -572,7 +576,7 @@ def _night_lines(res: OperationsResults, jacks: Jacks) -> list[str]:
         "to bring the platform's height back, a move of at least 45 s);",
         "- `mpc`: `control.mpc.Mpc`, a QP on the quasi-static model linearised in the strokes, preview of the "
         "schedule, every 60 s over 10 samples, solved by CasADi's conic interface (OSQP), tiedowns' floor "
-        "soft (5 kips + 2 kips margin).",
+        "soft (5 kips a corner + 2 kips margin).",
         "",
         "Both controllers set the jacks for the start before the run (the observatory set up before a source "
         "rose); without a controller they stay as set at the zenith. Focus error: from the set point (the still-air "
