@@ -534,8 +534,12 @@ def _gust_lines(config, field, equilibrium, extra_damping_per_s: float = 0.0) ->
 
 
 def _sum_lines(coefficients: np.ndarray, omega: np.ndarray, times_s, chunk: int = 256) -> np.ndarray:
-    """Re(sum_j c_j e^{i w_j t}) for each row of ``coefficients`` at each time, ``chunk`` times at a time."""
+    """Re(sum_j c_j e^{i w_j t}) for each row of ``coefficients`` at each time, ``chunk`` times at a time; by one
+    inverse FFT where the lines and the times sit on commensurate uniform grids (:func:`_sum_lines_fft`)."""
     times = np.atleast_1d(np.asarray(times_s, dtype=float))
+    fast = _sum_lines_fft(coefficients, omega, times)
+    if fast is not None:
+        return fast
     out = np.empty((coefficients.shape[0], times.size))
     for a in range(0, times.size, chunk):
         out[:, a : a + chunk] = (coefficients @ np.exp(1j * np.outer(omega, times[a : a + chunk]))).real
@@ -552,6 +556,35 @@ TWIN_METRICS = {
     "theta_rad": ("euler", 1),
     "psi_rad": ("euler", 2),
 }
+
+
+def _sum_lines_fft(coefficients: np.ndarray, omega: np.ndarray, times: np.ndarray) -> np.ndarray | None:
+    """The sum of :func:`_sum_lines` by one inverse FFT, or None where it does not apply.
+
+    A gust series' lines sit at f_j = k_j df and a run's outputs at t_m = t_0 + m dt; where N = 1 / (df dt) is an
+    integer, e^{2 pi i k_j df t_m} = e^{2 pi i f_j t_0} w^{k_j m} with w = e^{2 pi i / N}, so the sum over the lines
+    is N times the inverse DFT of the lines' amplitudes placed at k_j mod N, read at m mod N: O(N log N) instead of
+    the lines times the samples complex exponentials (6 s of a 600 s Monte Carlo run's 8 s went to those)."""
+    if times.size < 64 or omega.size < 2:
+        return None
+    dt = float(times[1] - times[0])
+    if not (dt > 0 and np.allclose(np.diff(times), dt, rtol=0.0, atol=1e-9 * dt)):
+        return None
+    f = omega / (2.0 * math.pi)
+    df = float(np.min(np.diff(np.sort(f))))
+    if not df > 0:
+        return None
+    k = np.rint(f / df)
+    df = float(np.dot(f, k) / np.dot(k, k))  # the grid's step from every line (the smallest gap alone is rough)
+    n = 1.0 / (df * dt)
+    if not (np.allclose(f / df, k, rtol=0.0, atol=1e-7) and abs(n - round(n)) <= 1e-7 * n and 1 <= n <= 2**24):
+        return None
+    n = int(round(n))
+    bins = (k.astype(np.int64)) % n
+    spectrum = np.zeros((coefficients.shape[0], n), dtype=complex)
+    np.add.at(spectrum.T, bins, (coefficients * np.exp(1j * omega * times[0])[None, :]).T)
+    full = np.fft.ifft(spectrum, axis=1) * n
+    return full[:, np.arange(times.size) % n].real
 
 
 def twin_force_metrics(config: AreciboConfig) -> dict[str, int]:

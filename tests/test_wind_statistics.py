@@ -137,3 +137,26 @@ def test_paired_seeds_are_unbiased_where_the_model_is_nearly_linear():
         twin = np.array([r[f"twin_{metric}_rms"] ** 2 for r in results])
         assert abs(np.mean(var - twin)) < 0.01 * np.mean(twin), metric
         assert np.std(var - twin) < 0.1 * np.std(var) + 1e-30  # the twin carries the seeds' scatter
+
+
+def test_the_lines_summed_by_fft_are_the_direct_sum():
+    """The twin's and the stationary start's sum over a gust series' lines by one inverse FFT (the lines at k df,
+    the times at t0 + m dt, 1 / (df dt) an integer) is the direct sum of complex exponentials; off those grids the
+    direct sum is used."""
+    from arecibo_casadi.spectral import _sum_lines, _sum_lines_fft
+
+    rng = np.random.default_rng(0)
+    df = 1.0 / 480.0
+    omega = 2.0 * math.pi * np.arange(1, 3000) * df
+    c = rng.normal(size=(3, omega.size)) + 1j * rng.normal(size=(3, omega.size))
+    for t0 in (0.0, 37.3):
+        times = t0 + 0.1 * np.arange(2000)
+        direct = (c @ np.exp(1j * np.outer(omega, times))).real
+        fast = _sum_lines_fft(c, omega, times)
+        assert fast is not None
+        assert np.max(np.abs(fast - direct)) <= 1e-10 * np.max(np.abs(direct))
+    # incommensurate: random frequencies, or a step that does not divide the period
+    assert _sum_lines_fft(c, omega * (1 + rng.uniform(0, 0.01, omega.size)), times) is None
+    assert _sum_lines_fft(c, omega, t0 + 0.0937 * np.arange(2000)) is None
+    odd = omega * (1 + rng.uniform(0, 0.01, omega.size))
+    assert np.allclose(_sum_lines(c, odd, times[:100]), (c @ np.exp(1j * np.outer(odd, times[:100]))).real)
