@@ -98,8 +98,8 @@ def test_a_temperature_ramp_ends_at_the_equilibrium_of_its_temperature(expanding
 
 def test_the_mpc_respects_every_limit_at_every_step():
     """A dome sweeping 2 -> 14 degrees under the MPC: every stroke within the travel, every stroke's rate within the
-    jacks', every tiedown within its jacks' force and (where it can be, this light dome) each corner above 5 kips (the sum of its cables, as the record reads
-    its floor)."""
+    jacks', every tiedown within its jacks' force and (where it can be, this light dome) each corner above 5 kips
+    (the sum of its cables, as the record reads its floor)."""
     jacks = Jacks()
     cfg = LOCKED.replace(**DOME)
     track = Track((0.0, 300.0, 900.0), (0.0, 0.0, 20.0), (2.0, 14.0, 14.0))
