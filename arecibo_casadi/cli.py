@@ -1829,9 +1829,10 @@ def _simulate_operation_arguments(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--controller",
-        choices=["tietrk", "mpc"],
+        choices=_controller_names(),
         help="move the jacks of locked tiedowns (give --tiedowns locked): tietrk, the observatory's focus loop, or "
-        "mpc, a model-predictive controller of focus and tilt with every tiedown above 5 kips",
+        "mpc, a model-predictive controller of focus and tilt with every corner above 5 kips (and any controller "
+        "registered by control.registry.register_controller)",
     )
 
 
@@ -1863,6 +1864,12 @@ def _simulate_failure_arguments(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument("--rupture-time", type=float, metavar="S", help="time a broken cable's force takes to vanish (0.01)")
     g.add_argument("--collapse-drop", type=float, metavar="M", help="platform drop that counts as collapse (10)")
+
+
+def _controller_names() -> tuple[str, ...]:
+    from arecibo_casadi.control.registry import controller_names
+
+    return controller_names()
 
 
 def _parser_simulate(add, sub) -> None:

@@ -22,6 +22,9 @@ class Never:
 
     period_s = 60.0
 
+    def prepare(self, inputs, config, q0, setpoint_p):
+        return self
+
     def decide(self, t, seen, strokes, inputs):
         return None
 
@@ -196,3 +199,32 @@ def test_the_bound_with_unlimited_jacks_reaches_the_static_optimum_at_every_inst
     assert np.max(np.abs(limited.strokes_m)) <= Jacks().travel_m * (1 + 1e-6)
     moves = np.abs(np.diff(limited.strokes_m, axis=0))
     assert np.max(moves) <= Jacks().rate_m_s * 60.0 * (1 + 1e-4) + 1e-9
+
+
+def test_a_new_controller_is_one_registration_on_every_face(monkeypatch):
+    """Issue 34 item 2: the controllers behind one contract and a registry; a registered name runs by name (and is
+    a choice of `arecibo simulate --controller`), an object without the contract is refused naming the field."""
+    from arecibo_casadi import cli
+    from arecibo_casadi.control import registry
+    from arecibo_casadi.errors import ConfigError
+
+    monkeypatch.setitem(registry.CONTROLLERS, "never", Never)
+    assert "never" in registry.controller_names() and registry.is_controller(Never())
+    cfg = LOCKED.replace(**DOME)
+    run = simulate(cfg, duration_s=120.0, controller="never", **RUN)
+    assert all(not d["moved"] for d in run.extras["decisions"]) and len(run.extras["decisions"]) == 2
+    parser = cli.build_parser()
+    assert parser.parse_args(["simulate", "--tiedowns", "locked", "--controller", "never"]).controller == "never"
+
+    class NoPrepare:
+        period_s = 60.0
+
+        def decide(self, t, seen, strokes, inputs):
+            return None
+
+    with pytest.raises(ConfigError, match="controller"):
+        simulate(cfg, duration_s=60.0, controller=NoPrepare(), **RUN)
+    with pytest.raises(ValueError, match="registered already"):
+        registry.register_controller("mpc", Never)
+    with pytest.raises(ValueError, match="identifier"):
+        registry.register_controller("not a name", Never)

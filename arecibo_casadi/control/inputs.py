@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from arecibo_casadi.control.jacks import Jacks, measure, quasi_static_outputs, stroke_parameters
+from arecibo_casadi.control.jacks import Jacks, measure, stroke_parameters
 from arecibo_casadi.control.track import TemperatureRamp, Track
 
 TRACK_PARAMETERS = ("azimuth_rad", "dome_zenith_rad", "carriage_zenith_rad")
@@ -250,8 +250,9 @@ def _jsonable(v):
 
 def operation_inputs(config, reference, p, ramped, track, temperature_ramp, controller, jacks) -> OperationInputs:
     """The :class:`OperationInputs` of a run of ``config`` from ``reference`` (its equilibrium at the track's
-    start) with model parameters ``p``; ``controller`` 'tietrk' or 'mpc' is built and calibrated here (its set
-    point: the still-air static state with the dome at the zenith at the run's start temperature)."""
+    start) with model parameters ``p``; ``controller``, a registered name (:mod:`~arecibo_casadi.control.registry`)
+    or an object keeping the contract, is built and prepared here (its set point: the still-air static state with
+    the dome at the zenith at the run's start temperature)."""
     from arecibo_casadi.model.assemble import system_for
 
     system = system_for(config)
@@ -272,23 +273,9 @@ def operation_inputs(config, reference, p, ramped, track, temperature_ramp, cont
     setpoint_p = p.copy()
     for name in TRACK_PARAMETERS:
         setpoint_p[inputs.index[name]] = 0.0
-    if controller == "tietrk":
-        from arecibo_casadi.control.tietrk import Tietrk
+    from arecibo_casadi.control.registry import prepared
 
-        inputs.controller = Tietrk(target_height_m=0.0, gain=1.0)  # strokes are read while it is calibrated
-        tuned = Tietrk.calibrated(inputs, q0, config)
-        here, _ = quasi_static_outputs(config, system, setpoint_p, q0)
-        tuned.target_height_m = here["height_m"]
-        inputs.controller = tuned
-    elif controller == "mpc":
-        from arecibo_casadi.control.mpc import Mpc
-
-        inputs.controller = Mpc()
-        inputs.controller.prepare(inputs, config, q0, setpoint_p)
-    else:
-        inputs.controller = controller
-        if hasattr(controller, "prepare"):
-            controller.prepare(inputs, config, q0, setpoint_p)
+    inputs.controller = prepared(controller, inputs, config, q0, setpoint_p)
     inputs.config, inputs.q0 = config, q0
     if hasattr(inputs.controller, "initial_strokes"):
         # the jacks are set for the start before the run, as the observatory set up before a source rose

@@ -75,6 +75,7 @@ class Mpc:
     solve_times_s: list = field(default_factory=list)
 
     def prepare(self, inputs, config, q0: np.ndarray, setpoint_p: np.ndarray, step_m: float = 0.005) -> Mpc:
+        # the controller contract (control.registry): prepared in place, returned
         """The set point (the static outputs at ``setpoint_p``), the sensitivity G at the start, the QP."""
         from arecibo_casadi.control.jacks import quasi_static_outputs
 

@@ -41,6 +41,19 @@ class Tietrk:
         target = self.decide(0.0, seen, np.zeros(inputs.n_corners), inputs)
         return np.zeros(inputs.n_corners) if target is None else target
 
+    def prepare(self, inputs, config, q0: np.ndarray, setpoint_p: np.ndarray) -> Tietrk:
+        """The controller contract (:mod:`~arecibo_casadi.control.registry`): a copy calibrated at the run's start
+        (:meth:`calibrated`: its gain) holding the set point's height (the still-air static state at
+        ``setpoint_p``), with this loop's period, dead band and move time."""
+        from dataclasses import replace
+
+        from arecibo_casadi.control.jacks import quasi_static_outputs
+
+        inputs.controller = self  # the strokes are read while it is calibrated
+        tuned = Tietrk.calibrated(inputs, q0, config)
+        here, _ = quasi_static_outputs(config, inputs.system, setpoint_p, q0)
+        return replace(self, target_height_m=here["height_m"], gain=tuned.gain)
+
     @classmethod
     def calibrated(cls, inputs, q0: np.ndarray, config, step_m: float = 0.01, **kwargs) -> Tietrk:
         """The loop holding the start's height, its gain the model's height change for a common stroke of

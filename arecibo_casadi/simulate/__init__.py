@@ -150,8 +150,9 @@ def simulate(
     The telescope in operation (issue 26, :mod:`arecibo_casadi.control`): ``track`` (a
     :class:`~arecibo_casadi.control.track.Track`) moves the dome and the arm (the run starts from the equilibrium
     at its first waypoint), ``temperature_ramp`` (a :class:`~arecibo_casadi.control.track.TemperatureRamp`)
-    warms or cools the cables, ``controller`` ('tietrk', 'mpc', or an object with ``decide`` and ``period_s``)
-    moves the jacks of locked tiedowns within ``jacks`` (:class:`~arecibo_casadi.control.jacks.Jacks`); the
+    warms or cools the cables, ``controller`` (a name of :data:`~arecibo_casadi.control.registry.CONTROLLERS`,
+    'tietrk' or 'mpc', or an object keeping its contract) moves the jacks of locked tiedowns within ``jacks``
+    (:class:`~arecibo_casadi.control.jacks.Jacks`); the
     decisions are in ``extras["decisions"]``.
 
     ``start`` (:data:`~arecibo_casadi.simulate.run.STARTS`): ``'rest'``, the zero-wind equilibrium (or ``x0``);
@@ -266,8 +267,18 @@ def _operation_checks(config, track, temperature_ramp, controller, jacks, x0, re
     if jacks is not None and controller is None:
         raise ConfigError("jacks", "given", "left out without a controller (nothing moves the jacks)")
     if controller is not None:
-        if isinstance(controller, str) and controller not in ("tietrk", "mpc"):
-            raise ConfigError("controller", controller, "'tietrk', 'mpc' or a controller object")
+        from arecibo_casadi.control.registry import controller_names, is_controller
+
+        if isinstance(controller, str) and controller not in controller_names():
+            raise ConfigError(
+                "controller", controller, f"one of {', '.join(controller_names())} or a controller object"
+            )
+        if not isinstance(controller, str) and not is_controller(controller):
+            raise ConfigError(
+                "controller",
+                type(controller).__name__,
+                "an object with period_s, prepare and decide (control.registry)",
+            )
         if config.network.tiedowns != "locked":
             raise ConfigError(
                 "network.tiedowns",
