@@ -1107,10 +1107,26 @@ def _print_failure_run(config, run, summary: dict) -> None:
     )
 
 
+def _save_run(args) -> None:
+    """``--save-run FILE``: the run request of the flags given, written before the run (a failure run's events are
+    not in a request yet: refused)."""
+    from arecibo_casadi.simulate.request import RunRequest
+
+    if _failure_run(args):
+        raise ConfigError("--save-run", args.save_run, "a plain run's file (a failure run's events are not in it yet)")
+    path = Path(args.save_run)
+    if path.is_dir() or not path.parent.is_dir():
+        raise ConfigError("--save-run", args.save_run, "a file in an existing folder")
+    RunRequest.from_args(args).write(path)
+    print(f"run request written to {path}", file=sys.stderr)
+
+
 def cmd_simulate(args) -> int:
     from arecibo_casadi.report.folders import ensure_writable_dir
     from arecibo_casadi.simulate import simulate
 
+    if args.save_run is not None:
+        _save_run(args)
     if _failure_run(args):
         return cmd_failure(args)
     config = config_from_args(args)
@@ -1881,6 +1897,14 @@ def _parser_simulate(add, sub) -> None:
     _simulate_integrator_arguments(p_si)
     _simulate_operation_arguments(p_si)
     _simulate_failure_arguments(p_si)
+    g = p_si.add_argument_group("the run as a file (arecibo_casadi.simulate.request)")
+    g.add_argument(
+        "--run",
+        metavar="FILE",
+        help="a run request (TOML or JSON, dotted names: duration_s, wind.speed_m_s, solver.integrator, ...): "
+        "read as the flags it names (a flag given here as well is refused as given twice)",
+    )
+    g.add_argument("--save-run", metavar="FILE", help="write this run's request (its flags) to FILE, then run")
     p_si.add_argument("--out", metavar="DIR", help="write time series, indicators, summary.json and PNG figures")
     p_si.add_argument("--format", choices=["csv", "parquet"], help="time-series file format (default csv)")
     p_si.add_argument("--force", action="store_true", help="run even above the size limits")
@@ -2004,6 +2028,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if argv[:1] == ["--version"] and len(argv) > 1:
             parser.error(f"--version takes nothing after it (got {' '.join(argv[1:])!r})")
+        argv = _expand_run_file(argv)
         args = parser.parse_args(argv)
         _refuse_repeated_flags(parser, argv, args)
         if getattr(args, "command", None) == "simulate" and args.integrator is None:
@@ -2039,6 +2064,34 @@ def main(argv: list[str] | None = None) -> int:
         if pending():
             return _interrupted()
         raise
+
+
+def _expand_run_file(argv: list[str]) -> list[str]:
+    """``arecibo simulate --run FILE``: the file's run request (:class:`~arecibo_casadi.simulate.request.RunRequest`)
+    as the very flags it names, in place of ``--run FILE`` (so every refusal of a flag holds for the file, and a
+    flag given beside the file's own is refused as given twice)."""
+    if _command_in(argv) != "simulate":
+        return argv
+    at = [i for i, w in enumerate(argv) if w == "--run" or w.startswith("--run=")]
+    if not at:
+        return argv
+    if len(at) > 1:
+        raise ConfigError("--run", "given twice", "one run file")
+    i = at[0]
+    if argv[i].startswith("--run="):
+        path, rest = argv[i][len("--run=") :], argv[i + 1 :]
+    elif i + 1 < len(argv) and not argv[i + 1].startswith("--"):
+        path, rest = argv[i + 1], argv[i + 2 :]
+    else:
+        raise ConfigError("--run", "without a file", "a TOML or JSON run request")
+    from arecibo_casadi.simulate.request import RunRequest
+
+    given = RunRequest.read(Path(path)).to_argv()
+    others = {w.split("=")[0] for w in argv[:i] + rest if w.startswith("--")}
+    for flag in (w for w in given if w.startswith("--")):
+        if flag in others:
+            raise ConfigError(flag, f"given in {path} and on the command line", "one of the two")
+    return argv[:i] + given + rest
 
 
 def _refuse_repeated_flags(parser: argparse.ArgumentParser, argv: list[str], args) -> None:

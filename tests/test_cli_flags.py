@@ -131,6 +131,9 @@ FLAGS = {
         "--controller": (["--tiedowns", "locked"], "tietrk", "call"),
         "--out": ([], "DIR", "output"),
         "--format": (["--out", "DIR"], "parquet", "output"),
+        # the run as a file: tests/test_request.py (the same run from the flags, the file and the API)
+        "--run": ([], "FILE", "output"),
+        "--save-run": ([], "FILE", "output"),
         "--force": (["--duration", "1e7"], None, "force"),
         "--json": ([], None, "output"),
     },
@@ -486,10 +489,10 @@ def test_out_and_format_write_the_files(tmp_path, capsys):
 @pytest.mark.parametrize("command", sorted(FLAGS))
 def test_every_valued_flag_refuses_a_bad_value_in_one_line(capsys, command, bad):
     """As a new user would try: every flag that takes a value, given nan, text or nothing, exits 2 with one line
-    and no traceback, before anything is computed (folders excepted: 'nan' is a valid folder name)."""
+    and no traceback, before anything is computed (folders and files to write excepted: 'nan' is a valid name)."""
     sub = _subparsers(cli.build_parser())[command]
     for action in sub._actions:
-        if not action.option_strings or action.dest in ("help", "out", "cache_dir") or action.nargs == 0:
+        if not action.option_strings or action.dest in ("help", "out", "cache_dir", "save_run") or action.nargs == 0:
             continue
         flag = cli.long_flag(action)
         needs, _, _ = FLAGS[command][flag]

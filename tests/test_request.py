@@ -1,0 +1,65 @@
+"""A plain run as data (issue 34 item 1, in part): a run request read and written, and the same run from the flags,
+from a file and from the Python API."""
+
+import json
+
+import numpy as np
+import pytest
+
+from arecibo_casadi import cli, original
+from arecibo_casadi.errors import ConfigError
+from arecibo_casadi.simulate.request import RUN_FIELDS, RunRequest
+
+FLAGS = ["--duration", "3", "--wind-speed", "8", "--turbulence-intensity", "0.1", "--seed", "2", "--integrator", "rk4"]
+
+
+def test_a_request_round_trips_through_both_formats(tmp_path):
+    req = RunRequest(duration_s=3.0, wind_speed_m_s=8.0, turbulence_intensity=0.1, seed=2, integrator="rk4", jit=False)
+    for name in ("run.toml", "run.json"):
+        assert RunRequest.read(req.write(tmp_path / name)) == req
+    assert req.to_mapping() == {
+        "duration_s": 3.0,
+        "wind.speed_m_s": 8.0,
+        "turbulence.intensity": 0.1,
+        "turbulence.seed": 2,
+        "solver.integrator": "rk4",
+        "solver.jit": False,
+    }
+    assert set(req.to_mapping()) <= set(RUN_FIELDS)
+
+
+@pytest.mark.parametrize(
+    ("mapping", "field"),
+    [({"duration_s": "x"}, "duration_s"), ({"wind": {"sped_m_s": 3}}, "wind.sped_m_s"), ({"solver.jit": 1}, "jit")],
+)
+def test_a_bad_name_or_value_is_refused_naming_it(mapping, field):
+    with pytest.raises(ConfigError, match=field):
+        RunRequest.from_mapping(mapping)
+
+
+def test_the_same_run_from_flags_from_a_file_and_from_the_api(tmp_path, capsys):
+    path = tmp_path / "run.toml"
+    assert cli.main(["simulate", *FLAGS, "--save-run", str(path), "--json"]) == 0
+    by_flags = json.loads(capsys.readouterr().out)
+    assert cli.main(["simulate", "--run", str(path), "--json"]) == 0
+    by_file = json.loads(capsys.readouterr().out)
+    assert by_file["indicators"] == by_flags["indicators"]
+    sim = RunRequest.read(path).run(original())
+    api = sim.summary()["indicators"]
+    for metric, row in by_flags["indicators"].items():
+        np.testing.assert_allclose([api[metric][k] for k in row], list(row.values()), rtol=1e-12, atol=0)
+
+
+def test_a_flag_beside_the_files_own_and_a_bad_file_are_one_line_each(tmp_path, capsys):
+    path = RunRequest(duration_s=3.0).write(tmp_path / "run.toml")
+    for argv, named in (
+        (["--run", str(path), "--duration", "4"], "--duration"),
+        (["--run", str(tmp_path)], "--run"),
+        (["--run"], "--run"),
+        (["--run", str(path), "--run", str(path)], "--run"),
+    ):
+        assert cli.main(["simulate", *argv]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and named in err, err
+    assert cli.main(["simulate", "--duration", "2", "--break-cable", "M4-4@1", "--save-run", str(path)]) == 2
+    assert "--save-run" in capsys.readouterr().err
