@@ -39,6 +39,7 @@ NEEDS = {
     "arecibo config show --config run/summary.json": "reads the summary.json that the turbulent run line writes",
     "arecibo sweep cases.csv": "reads the user's own case table",
     "arecibo study sensitivity --scheduler": "needs the Dask scheduler that the lines above it start",
+    "arecibo simulate --run run.toml": "reads the run request that the --save-run line above it writes",
 }
 
 
@@ -76,7 +77,7 @@ def test_every_readme_line_is_accepted_as_written(monkeypatch, tmp_path, capsys,
         monkeypatch.setattr(mod, name, reached)
     argv = shlex.split(line)[1:]
     # a folder the line writes (--out run/) goes to a scratch folder, so that the tree stays clean
-    argv = [str(tmp_path / a) if i and argv[i - 1] == "--out" else a for i, a in enumerate(argv)]
+    argv = [str(tmp_path / a) if i and argv[i - 1] in ("--out", "--save-run") else a for i, a in enumerate(argv)]
     monkeypatch.chdir(ROOT)
     if any(line.startswith(start) for start in NEEDS):
         parser = cli.build_parser(argv[0])

@@ -218,8 +218,8 @@ def present_settle(res: dict, out, args, t0: float) -> int:
         "from the unstretched configuration (figure 3.2) and integrated 1500 s until it settled; its figures 6.3 "
         "(the performance metrics) and 6.4 (the tower-top positions) show the first 400 s. Ours, the same first "
         f"{span:g} s, with the element dashpot of errata 3 (the default), with eq. 3.11 read literally "
-        "(`--cable-damping-law literal`: C = 2 xi sqrt(T A E eps / g), numerically 2 xi T / sqrt(g), about 7.8 "
-        "times more damping at the static tension; docs/model.md E3), and with a mass-proportional damping that "
+        "(`--cable-damping-law literal`: C = 2 xi sqrt(T A E eps / g), numerically 2 xi T / sqrt(g), several "
+        "times more damping at the static tension, the ratio in docs/results/equilibrium.md; docs/model.md E3), and with a mass-proportional damping that "
         "vanishes at rest.",
         "",
         markdown_table(rows, ".6g"),
@@ -233,7 +233,7 @@ def present_settle(res: dict, out, args, t0: float) -> int:
         + " (a symmetric release stays centred and level to round-off).",
         "",
         f"With the cable damping of errata 3 alone the platform is still heaving by {thesis_p2p:.3g} m peak to peak "
-        f"at {span:g} s (the heave damping ratio is 1e-4, docs/results/modal.md; the decay over the full 1500 s is "
+        f"at {span:g} s (the heave damping ratio is in docs/results/modal.md; the decay over the full 1500 s is "
         "measured in docs/results/settle_decay.md). Eq. 3.11 read literally leaves "
         f"{literal_p2p:.3g} m peak to peak at {span:g} s: "
         + ("more damping, as its larger coefficient says" if literal_p2p < thesis_p2p else "no more damping")
@@ -319,6 +319,21 @@ def _hypothesis_lines(out) -> list[str]:
     hypothesis = gaps.drag_hypothesis(original())
     hypothesis.to_csv(out / "wind_speed_drag_hypothesis.csv", index=False)
     return gaps.present_hypothesis(hypothesis, original())
+
+
+def _upgrade_sentence() -> list[str]:
+    """What the upgrade changed, from the two presets (their inputs and derived stiffness, not typed)."""
+    from arecibo_casadi.config.presets import upgraded
+    from arecibo_casadi.model.geometry import derive, tower_stiffness
+
+    o, u = original(), upgraded()
+    ao, au = derive(o).cable_area_m2, derive(u).cable_area_m2
+    ko, ku = (tower_stiffness(c.towers).k_used_n_per_m[0] for c in (o, u))
+    return [
+        f"The upgraded platform is heavier ({u.platform.mass_kg / 1e3:.0f} t against {o.platform.mass_kg / 1e3:.0f} t), "
+        f"its mainstays carry {100 * (au / ao - 1):.0f} % more area ({au:.4g} against {ao:.4g} m^2) and its towers "
+        f"are stiffer (k_eff {ku:.3g} against {ko:.3g} N/m, docs/results/equilibrium.md): "
+    ]
 
 
 def present_wind_speed(res: pd.DataFrame, out, args, t0: float) -> int:
@@ -625,8 +640,8 @@ def present_upgraded(res: pd.DataFrame, out, args, t0: float) -> int:
         f"| error out of FP of the order of 0.01 mm | at most {err_out_max:.3g} m "
         f"| {judge('6.8/error-out-0.01mm', err_out_max)} |",
         "",
-        "The upgraded platform is heavier (815 t), its mainstays carry 58 % more area (0.0289 against 0.01824 m^2) "
-        "and its towers are stiffer (k_eff 1.98e7 against 1.34e7 N/m, docs/results/equilibrium.md): the horizontal "
+        *_upgrade_sentence(),
+        "the horizontal "
         "stiffness grows with the tension and with k_eff, and the upgraded platform moves less although it also "
         "carries the Gregorian sphere's drag.",
         "",

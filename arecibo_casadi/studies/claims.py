@@ -370,7 +370,7 @@ def judge(key: str, ours: float, value: float | None = None) -> str:
     if ok is None:
         return f"not compared (no value; claim {key})"
     if c.rule in ("within", "factor"):
-        measured = f"ours / thesis = {ours / c.value:.3g}"
+        measured = f"ours / thesis = {ours / c.value:.4g}"
     else:
         measured = f"measured {ours:.4g}"
     return f"{'agrees' if ok else 'disagrees'} (claim {key}: {c.criterion()}; {measured})"

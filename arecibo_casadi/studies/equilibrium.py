@@ -516,18 +516,20 @@ def _inertia_section(res: EquilibriumResults, out) -> list[str]:
     _eq, _ex = res.eq, res.ex
     md: list[str] = []
     inertia = derive(o).platform_inertia_kg_m2
+    # the slab's volume: its triangle (side b, height h = b sqrt(3) / 2) times its thickness w
+    slab_m3 = 0.5 * o.platform.side_m * (o.platform.side_m * math.sqrt(3.0) / 2.0) * o.platform.depth_m
     md += [
         "## Platform inertia (eq. 5.3, tables 6.4, 7.4)",
         "",
-        f"A uniform equilateral slab of side 65.84 m and thickness 9.14 m gives Ixx = Iyy = {inertia[0]:.4e} and"
+        f"A uniform equilateral slab of side {o.platform.side_m:g} m and thickness {o.platform.depth_m:g} m gives Ixx = Iyy = {inertia[0]:.4e} and"
         f" Izz = {inertia[2]:.4e} kg m^2 at 550 t, against the CAD values 1.0316e8 and 1.9866e8 ("
         + judge("5.3/inertia-xx", inertia[0])
         + "; "
         + judge("5.3/inertia-zz", inertia[2])
         + "). It scales with"
         " mass, as tables 6.4 and 7.4 do except for their Iz entries at 815, 850 and 1000 t, which are a decade low"
-        " (errata 8). Table 5.1's gross volume 34313 m^3 is twice the slab's b h w / 2 = 17157 m^3; the inertia does"
-        " not depend on it.",
+        f" (errata 8). Table 5.1's gross volume 34313 m^3 is {34313.0 / slab_m3:.3g} times the slab's b h w / 2 = "
+        f"{slab_m3:.0f} m^3; the inertia does not depend on it.",
         "",
     ]
     return md
@@ -632,8 +634,8 @@ def _settle_section(res: EquilibriumResults, out) -> list[str]:
         f"{'not ' if thesis_damping.late_amplitude_m() > 1e-3 else ''}enough (criterion: below 1 mm peak to peak): the "
         f"platform moves {thesis_damping.late_amplitude_m():.2f} m peak to peak in the last tenth of the run. The heave "
         "mode's damping"
-        " ratio from the cables is of order 1e-4 (the element dashpots act in series along the cable and only their"
-        " vertical share works on heave), so its decay time is thousands of seconds. Eq. 3.11 read literally,"
+        " ratio from the cables (docs/results/modal.md) is small: the element dashpots act in series along the cable"
+        " and only their vertical share works on heave. Eq. 3.11 read literally,"
         f" 2 xi sqrt(T A E eps / g) = 2 xi T / sqrt(g), would give {c_literal:.3g} N s/m per element at the equilibrium"
         f" tension against our {c_ours:.3g} (critical form, errata 3): {c_literal / c_ours:.1f} times more. With an added mass-proportional damping that vanishes at rest the settle"
         " reaches the rootfinder's point to round-off, which is the independent check of the rootfinder.",

@@ -559,7 +559,7 @@ def _dynamic_lines(res: FailureResults) -> list[str]:
         "",
         "The same runs with radau5 (fixed step, L-stable) beside cvodes-bdf: the largest relative difference of "
         "any group's peak force. Both sample the peaks at the 0.01 s output times, so a peak between samples is "
-        "missed by both alike (at 0.1 s the lumped T3 amplification falls from about 1.55 to 1.47).",
+        "missed by both alike.",
         "",
     ]
     for network, _ in NETWORKS:

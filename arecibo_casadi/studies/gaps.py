@@ -1,7 +1,7 @@
 """What the thesis's tilt and out-of-plane numbers would need (issue 12): each input solved for, alone.
 
 The thesis gives a tilt of about 3.5e-4 rad at 20 m/s (section 6.7.1) and an error out of the focal plane "of the
-order of 0.01 mm" at 10 m/s; ours are larger. For each input the text leaves open, :func:`compute` finds the value
+order of 0.01 mm" (section 6.8; read at 10 m/s); ours are larger. For each input the text leaves open, :func:`compute` finds the value
 that alone would give the thesis's number, with the static (rootfinder) response at the thesis's speed, and
 :func:`present` says which values are plausible against stated ranges:
 
@@ -29,8 +29,14 @@ from arecibo_casadi.report.tables import markdown_table
 from arecibo_casadi.studies.claims import CLAIMS, judge
 
 #: the thesis's numbers: (metric, thesis value, wind speed m/s, section)
-TILT = ("tilt_rad", 3.5e-4, 20.0, "6.7.1: tilt about 3.5e-4 rad at 20 m/s")
-OUT_OF_PLANE = ("error_out_fp_m", 1.0e-5, 10.0, "6.7.1: error out of the focal plane of the order of 0.01 mm")
+TILT = ("tilt_rad", CLAIMS["6.7.1/tilt-20"].value, 20.0, "6.7.1: tilt about 3.5e-4 rad at 20 m/s")
+#: the claims table's "of the order of 0.01 mm" (s. 6.8: both presets; read at 10 m/s, the chapter's base speed)
+OUT_OF_PLANE = (
+    "error_out_fp_m",
+    CLAIMS["6.8/error-out-0.01mm"].value,
+    10.0,
+    "6.8: error out of the focal plane of the order of 0.01 mm",
+)
 #: plausible ranges, each with its source
 ISA_SEA_LEVEL_DENSITY = 1.225  # kg/m^3, the ISA at sea level and 15 C
 TRUSS_CD_REFERENCE = 1.6  # EN 1991-1-4 fig. 7.33 at solidity 0.31 (Dlubal's worked example), flat-sided lattice

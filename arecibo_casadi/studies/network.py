@@ -267,7 +267,7 @@ def present(res: NetworkResults, out: Path, command: str) -> Path:
         "",
         "## Temperature",
         "",
-        f"A uniform change of the mainstays' and tiedowns' temperature (alpha = 1.2e-5 /K); the backstays' and "
+        f"A uniform change of the mainstays' and tiedowns' temperature (alpha = {get_preset('upgraded_as_built').network.thermal_expansion_per_k:g} /K); the backstays' and "
         f"the towers' expansion are options, reported apart. Central differences over +-{DT_K:g} K beside the "
         "implicit-function derivative of the graph's static residual: they "
         f"{_verdict_close(worst_ift, 1e-3, 'mm/K')}.",

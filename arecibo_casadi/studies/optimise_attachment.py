@@ -100,6 +100,13 @@ def compute(quick: bool = False) -> AttachmentResults:
     )
 
 
+def _rest_factor(config) -> float:
+    """The factor of safety of the design at rest: the breaking strength over the largest tension per real cable."""
+    from arecibo_casadi.equilibrium import solve_equilibrium
+
+    return 1.0 / float(solve_equilibrium(config).max_utilisation["utilisation"])
+
+
 def _pareto_front(config, refs, brute: pd.DataFrame, quick: bool) -> pd.DataFrame:
     """The worst error minimised subject to the worst tilt at most each cap (epsilon constraint)."""
     # Pareto front: minimise the worst error subject to worst tilt <= cap
@@ -367,8 +374,9 @@ def _head_lines(res: AttachmentResults, quick: bool) -> list[str]:
         "variable, and IPOPT with exact derivatives from CasADi. Objective: worst case over the directions 0, 30 and "
         "60 deg (three-fold symmetry makes 0-60 deg cover every direction) of error/e_ref + w tilt/tilt_ref at 10 m/s, "
         f"with e_ref = {refs[0]:.4e} m and tilt_ref = {refs[1]:.4e} rad the worst values at 38.01 m. Constraints: "
-        "tension per real cable at most 4.6439 MN (table 7.5) / 1.4 (the original design runs at 1.49 at rest, so a "
-        "factor of 2 is infeasible for every radius), wind-induced tower-top motion at most 50.8 mm.",
+        f"tension per real cable at most {res.config.cables.breaking_strength_n / 1e6:.5g} MN (table 7.5) / 1.4 (the "
+        f"original design runs at {_rest_factor(res.config):.3g} at rest, so a factor of 2 is infeasible for every "
+        "radius), wind-induced tower-top motion at most 50.8 mm.",
         "",
     ]
 

@@ -473,8 +473,8 @@ def _moordyn_section(res: PeerResults) -> list[str]:
         markdown_table(mo.drop(columns=["moordyn_wall_s"]), ".6g"),
         "",
         f"* Frequencies: {'agree' if freq_ok else 'disagree'} (criterion: within {FREQUENCY_REL:g}; largest "
-        f"{mo.frequency_difference_rel.max():.2g}). The differences shrink with the amplitude (at 1e-2 m they were "
-        "3 to 20 times larger while this was built): what is left is the nonlinearity of a finite amplitude.",
+        f"{mo.frequency_difference_rel.max():.2g}). Both sides are free decays of a finite amplitude, "
+        "where the linear modes hold only approximately.",
         f"* Damping ratios: {'agree' if damp_ok else 'disagree'} (criterion: within {DAMPING_REL:g} of ours, plus "
         "what the fit can resolve, the misfit over the run's 2 pi N radians of phase, plus "
         f"{DAMPING_ABS:g}; the largest relative difference {worst_damp:.2g}, in the "
