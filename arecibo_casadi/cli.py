@@ -924,30 +924,11 @@ def _save_or_fallback(folder, what: str, save) -> tuple[Path, bool]:
 
 
 def wind_field_from_args(args):
-    """The wind of a time-domain run: mean, ramp (thesis: 0.1 s to 1.1 s) and optional turbulence."""
-    from arecibo_casadi.model.wind import Ramp, Turbulence, WindField
+    """The wind of a time-domain run: mean, ramp (thesis: 0.1 s to 1.1 s) and optional turbulence, as the run
+    request of the flags says it (one rule for the flags, a run file and the API: simulate.request)."""
+    from arecibo_casadi.simulate.request import RunRequest
 
-    mean = _wind(args)
-    ramp = None
-    if not args.no_ramp and mean.speed_m_s > 0 and getattr(args, "start", None) in (None, "rest"):
-        ramp = Ramp(
-            start_s=0.1 if args.ramp_start is None else args.ramp_start,
-            end_s=1.1 if args.ramp_end is None else args.ramp_end,
-        )
-    turbulence = None
-    if args.turbulence_intensity is not None:
-        given = {
-            "length_scale_m": args.length_scale,
-            "spectrum": args.spectrum,
-            "seed": args.seed,
-            "n_harmonics": args.harmonics,
-            "max_frequency_hz": args.max_frequency,
-            "synthesis": args.gust_synthesis,
-        }
-        turbulence = Turbulence(
-            intensity=args.turbulence_intensity, **{k: v for k, v in given.items() if v is not None}
-        )
-    return WindField(mean=mean, ramp=ramp, turbulence=turbulence)
+    return RunRequest.from_args(args).wind_field()
 
 
 def _print_indicators(summary: dict) -> None:
