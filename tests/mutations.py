@@ -279,6 +279,41 @@ MUTATIONS = [
         "phases = np.exp(0j * rng.random((records, k.size)))",
         ("tests/test_wind_statistics.py",),
     ),
+    (
+        "the narrow-band fatigue range moment 5 % high",
+        "arecibo_casadi/fatigue.py",
+        "return (2.0 * math.sqrt(2.0 * m0)) ** m * math.gamma(1.0 + m / 2.0), math.sqrt(m2 / m0)",
+        "return 1.05 * (2.0 * math.sqrt(2.0 * m0)) ** m * math.gamma(1.0 + m / 2.0), math.sqrt(m2 / m0)",
+        ("tests/test_fatigue.py",),
+    ),
+    (
+        "the tower-top forces' twin without the gusts' direct term",
+        "arecibo_casadi/spectral.py",
+        "coefficients = lines.C[idx] @ lines.V @ lines.modal + lines.D[idx] @ lines.W",
+        "coefficients = lines.C[idx] @ lines.V @ lines.modal",
+        ("tests/test_wind_statistics.py",),
+    ),
+    (
+        "the lines' FFT sum read one sample late",
+        "arecibo_casadi/spectral.py",
+        "return full[:, np.arange(times.size) % n].real",
+        "return full[:, (np.arange(times.size) + 1) % n].real",
+        ("tests/test_wind_statistics.py",),
+    ),
+    (
+        "a claim's relative tolerance applied as absolute",
+        "arecibo_casadi/studies/claims.py",
+        "return abs(ours / self.value - 1.0) <= self.tolerance",
+        "return abs(ours - self.value) <= self.tolerance",
+        ("tests/test_claims.py",),
+    ),
+    (
+        "the MPC's tiedown floor per cable again",
+        "arecibo_casadi/control/mpc.py",
+        "lo = np.full(n, inputs.jacks.min_tension_n + self.tension_margin_n)",
+        "lo = np.full(n, inputs.jacks.min_tension_n + self.tension_margin_n) * self.counts",
+        ("tests/test_control.py",),
+    ),
 ]
 
 

@@ -52,3 +52,40 @@ def test_the_spectral_damage_matches_rainflow_counts_of_a_long_history(method, s
     moments = tuple(float(np.trapezoid(f**j * s, f)) for j in (0, 1, 2, 4))
     counted = rainflow_damage(x, strength, curve) / (n * dt)
     assert spectral_damage_rate(moments, strength, curve, method) == pytest.approx(counted, rel=tolerance)
+
+
+def test_the_spectral_range_moments_against_their_densities_integrated():
+    """Issue 38's blind spot: a change to the narrow-band (Rayleigh) formula passed every test (the rainflow check
+    holds to 10 %). Each closed form against its density integrated numerically: the narrow band's E[S^m] with S
+    twice a Rayleigh amplitude of variance m0, at the up-crossing rate; Dirlik's E[S^m] from his density of
+    Z = S / (2 sqrt(m0)) (an exponential and two Rayleigh terms), which must also integrate to one."""
+    from scipy.integrate import quad
+
+    from arecibo_casadi.fatigue import range_moment
+
+    m0, m1, m2, m4 = 4.0, 1.1, 0.5, 0.2  # a broad band: the irregularity factor 0.56
+    for m in (3.0, 3.74, 4.09):
+        sigma = math.sqrt(m0)
+        rayleigh = quad(lambda a: (2 * a) ** m * a / sigma**2 * math.exp(-(a**2) / (2 * sigma**2)), 0, np.inf)[0]
+        es, rate = range_moment(m, m0, m1, m2, m4, "narrow_band")
+        assert es == pytest.approx(rayleigh, rel=1e-9) and rate == pytest.approx(math.sqrt(m2 / m0), rel=1e-12)
+        # Dirlik (1985): xm, gamma, D1..D3, R, Q as published
+        xm = m1 / m0 * math.sqrt(m2 / m4)
+        g = m2 / math.sqrt(m0 * m4)
+        d1 = 2 * (xm - g**2) / (1 + g**2)
+        r = (g - xm - d1**2) / (1 - g - d1 + d1**2)
+        d2 = (1 - g - d1 + d1**2) / (1 - r)
+        d3 = 1 - d1 - d2
+        q = 1.25 * (g - d3 - d2 * r) / d1
+
+        def density(z):
+            return (
+                d1 / q * math.exp(-z / q)
+                + d2 * z / r**2 * math.exp(-(z**2) / (2 * r**2))
+                + d3 * z * math.exp(-(z**2) / 2)
+            )
+
+        assert quad(density, 0, np.inf)[0] == pytest.approx(1.0, abs=1e-9)
+        ez = quad(lambda z: z**m * density(z), 0, np.inf)[0]
+        es, rate = range_moment(m, m0, m1, m2, m4, "dirlik")
+        assert es == pytest.approx((2 * sigma) ** m * ez, rel=1e-8) and rate == pytest.approx(math.sqrt(m4 / m2))
