@@ -64,28 +64,28 @@ def test_the_spectral_range_moments_against_their_densities_integrated():
     from arecibo_casadi.fatigue import range_moment
 
     m0, m1, m2, m4 = 4.0, 1.1, 0.5, 0.2  # a broad band: the irregularity factor 0.56
+    sigma = math.sqrt(m0)
+    # Dirlik (1985): xm, gamma, D1..D3, R, Q as published
+    xm = m1 / m0 * math.sqrt(m2 / m4)
+    g = m2 / math.sqrt(m0 * m4)
+    d1 = 2 * (xm - g**2) / (1 + g**2)
+    r = (g - xm - d1**2) / (1 - g - d1 + d1**2)
+    d2 = (1 - g - d1 + d1**2) / (1 - r)
+    d3 = 1 - d1 - d2
+    q = 1.25 * (g - d3 - d2 * r) / d1
+
+    def density(z):
+        exponential = d1 / q * math.exp(-z / q)
+        return exponential + d2 * z / r**2 * math.exp(-(z**2) / (2 * r**2)) + d3 * z * math.exp(-(z**2) / 2)
+
+    def rayleigh(a):
+        return a / sigma**2 * math.exp(-(a**2) / (2 * sigma**2))
+
+    assert quad(density, 0, np.inf)[0] == pytest.approx(1.0, abs=1e-9)
     for m in (3.0, 3.74, 4.09):
-        sigma = math.sqrt(m0)
-        rayleigh = quad(lambda a: (2 * a) ** m * a / sigma**2 * math.exp(-(a**2) / (2 * sigma**2)), 0, np.inf)[0]
+        narrow = quad(lambda a, m=m: (2 * a) ** m * rayleigh(a), 0, np.inf)[0]
         es, rate = range_moment(m, m0, m1, m2, m4, "narrow_band")
-        assert es == pytest.approx(rayleigh, rel=1e-9) and rate == pytest.approx(math.sqrt(m2 / m0), rel=1e-12)
-        # Dirlik (1985): xm, gamma, D1..D3, R, Q as published
-        xm = m1 / m0 * math.sqrt(m2 / m4)
-        g = m2 / math.sqrt(m0 * m4)
-        d1 = 2 * (xm - g**2) / (1 + g**2)
-        r = (g - xm - d1**2) / (1 - g - d1 + d1**2)
-        d2 = (1 - g - d1 + d1**2) / (1 - r)
-        d3 = 1 - d1 - d2
-        q = 1.25 * (g - d3 - d2 * r) / d1
-
-        def density(z):
-            return (
-                d1 / q * math.exp(-z / q)
-                + d2 * z / r**2 * math.exp(-(z**2) / (2 * r**2))
-                + d3 * z * math.exp(-(z**2) / 2)
-            )
-
-        assert quad(density, 0, np.inf)[0] == pytest.approx(1.0, abs=1e-9)
-        ez = quad(lambda z: z**m * density(z), 0, np.inf)[0]
+        assert es == pytest.approx(narrow, rel=1e-9) and rate == pytest.approx(math.sqrt(m2 / m0), rel=1e-12)
+        ez = quad(lambda z, m=m: z**m * density(z), 0, np.inf)[0]
         es, rate = range_moment(m, m0, m1, m2, m4, "dirlik")
         assert es == pytest.approx((2 * sigma) ** m * ez, rel=1e-8) and rate == pytest.approx(math.sqrt(m4 / m2))
