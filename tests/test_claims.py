@@ -99,7 +99,12 @@ def test_the_reports_verdicts_are_the_tables():
     for report in sorted(RESULTS.glob("*.md")):
         for key, criterion in VERDICT.findall(report.read_text()):
             assert key in CLAIMS, f"{report.name}: unknown claim {key}"
-            assert criterion == CLAIMS[key].criterion(), f"{report.name}: {key} judged by another criterion"
+            expected = CLAIMS[key].criterion()
+            if math.isnan(CLAIMS[key].value):  # a computed number (judge's value=): the rest of the rule is the table's
+                pattern = re.escape(expected).replace("nan", r"[-+0-9.e]+")
+                assert re.fullmatch(pattern, criterion), f"{report.name}: {key} judged by another criterion"
+                continue
+            assert criterion == expected, f"{report.name}: {key} judged by another criterion"
             seen.setdefault(key, set()).add(report.name)
     assert {"wind_speed.md", "upgraded.md"} <= seen.get("6.7.1/error-out-insignificant", set())
 
