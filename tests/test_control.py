@@ -228,3 +228,27 @@ def test_a_new_controller_is_one_registration_on_every_face(monkeypatch):
         registry.register_controller("mpc", Never)
     with pytest.raises(ValueError, match="identifier"):
         registry.register_controller("not a name", Never)
+
+
+def test_the_mpc_floor_is_a_corners_tension():
+    """The tiedowns' 5 kips (plus the MPC's margin) bounds a corner's tension, the sum of its cables, as the record
+    reads it: a corner at 10 kips needs no slack from the QP; with the floor per cable (10 kips a corner plus the
+    margin at two cables) it would."""
+    from arecibo_casadi.control.mpc import Mpc
+
+    class Probe(Mpc):
+        def prepare(self, inputs, config, q0, setpoint_p, step_m=0.005):
+            self.kept = inputs
+            return super().prepare(inputs, config, q0, setpoint_p, step_m)
+
+    probe = Probe()
+    cfg = LOCKED.replace(**DOME)
+    simulate(cfg, duration_s=60.0, controller=probe, **RUN)
+    inputs, n = probe.kept, probe.kept.n_corners
+    here = dict(zip(("focus_m", "roll_rad", "pitch_rad"), probe.preview(0.0)[:3], strict=True))
+    floor = Jacks().min_tension_n + probe.tension_margin_n
+    assert cfg.network.tiedowns_per_corner == 2 and floor < 10 * KIP_N < 2 * floor
+    here["tiedown_n"] = np.full(n, 10 * KIP_N)
+    probe._last = None
+    probe.decide(60.0, here, np.zeros(n), inputs)
+    assert probe.last_slack_kips < 0.5, probe.last_slack_kips
