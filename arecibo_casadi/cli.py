@@ -364,8 +364,12 @@ def _refuse_step(args):
 
 
 def _refuse_jit(args):
-    if args.integrator not in ("rk4", "radau5", "radau5-adaptive"):
-        return f"only rk4, radau5 and radau5-adaptive are compiled, not {args.integrator}"
+    from arecibo_casadi.simulate.integrators import INTEGRATORS
+
+    # the registry says which backends compile (Backend.jit), so a new compiled integrator needs no edit here
+    compiled = [name for name, b in INTEGRATORS.items() if b.jit]
+    if args.integrator not in compiled:
+        return f"only {', '.join(compiled)} are compiled, not {args.integrator}"
     from arecibo_casadi.infra.jit import compiler
 
     if compiler() is None:
@@ -529,6 +533,13 @@ REFUSALS = {
         "zenith_deg": lambda a: "the --track's first waypoint sets it" if a.track else None,
         "carriage_zenith_deg": lambda a: "the --track's first waypoint sets it" if a.track else None,
         "temperature_ramp": lambda a: "a failure run holds the temperature" if _failure_run(a) else None,
+        "sensors": lambda a: (
+            "a failure run does not move the jacks"
+            if _failure_run(a)
+            else None
+            if a.controller
+            else "the sensors are what a controller reads: give --controller"
+        ),
         "controller": lambda a: (
             "a failure run does not move the jacks"
             if _failure_run(a)
@@ -1113,34 +1124,12 @@ def cmd_simulate(args) -> int:
     config = config_from_args(args)
     wind = wind_field_from_args(args)
     out = ensure_writable_dir("--out", args.out) if args.out is not None else None
-    track = ramp = None
-    if args.track is not None:
-        from arecibo_casadi.control.track import Track
-
-        track = Track.from_csv(args.track)
-    if args.temperature_ramp is not None:
-        from arecibo_casadi.control.track import TemperatureRamp
-
-        ramp = TemperatureRamp(args.temperature_ramp, 0.0, args.duration)
     _estimate_run(args, config, wind)
-    sim = simulate(
-        config,
-        wind,
-        args.duration,
-        integrator=args.integrator,
-        output_step_s=args.output_step,
-        rtol=args.rtol,
-        atol=args.atol,
-        step_s=args.step,
-        max_order=args.max_order,
-        jit=args.jit,
-        progress=True,
-        track=track,
-        temperature_ramp=ramp,
-        controller=args.controller,
-        start=args.start or "rest",
-        statistics_from_s=0.0 if args.statistics_from is None else args.statistics_from,
-    )
+    from arecibo_casadi.simulate.request import RunRequest
+
+    # the flags as one request: its keywords are simulate's (RunRequest.simulate_keywords, stated once)
+    request = RunRequest.from_args(args)
+    sim = simulate(config, wind, args.duration, progress=True, **request.simulate_keywords())
     summary = sim.summary()
     fallback = False
     if out is not None:
@@ -1831,6 +1820,12 @@ def _simulate_operation_arguments(p: argparse.ArgumentParser) -> None:
         "mpc, a model-predictive controller of focus and tilt with every corner above 5 kips (and any controller "
         "registered by control.registry.register_controller)",
     )
+    g.add_argument(
+        "--sensors",
+        choices=_sensor_names(),
+        help="what the controller reads: perfect (the true outputs, the default) or observatory (the distomats' "
+        "corner heights every 2 min at 1 mm and the load cells every output step, through a Kalman filter)",
+    )
 
 
 def _simulate_failure_arguments(p: argparse.ArgumentParser) -> None:
@@ -1867,6 +1862,12 @@ def _controller_names() -> tuple[str, ...]:
     from arecibo_casadi.control.registry import controller_names
 
     return controller_names()
+
+
+def _sensor_names() -> tuple[str, ...]:
+    from arecibo_casadi.control.estimator import SENSORS
+
+    return SENSORS
 
 
 def _parser_simulate(add, sub) -> None:

@@ -74,6 +74,7 @@ from arecibo_casadi.infra.interrupt import (
     SweepInterrupted,  # defined there, where the CLI catches it without importing pandas
 )
 from arecibo_casadi.infra.process import peak_rss_mb
+from arecibo_casadi.simulate.integrators import DEFAULT_INTEGRATORS
 
 RUN_COLUMNS = {
     "preset": "original",
@@ -89,7 +90,7 @@ RUN_COLUMNS = {
     "dynamic": True,
     "duration_s": 70.0,
     "output_step_s": 0.1,
-    "integrator": "rk4",
+    "integrator": DEFAULT_INTEGRATORS["case table"],
     "jit": False,
     "start": "rest",
     "outputs": "thesis",
@@ -507,29 +508,43 @@ def _static_results(static, eq0, share: float) -> dict:
     }
 
 
+def run_request(spec: dict, wind):
+    """The :class:`~arecibo_casadi.simulate.request.RunRequest` of a case's wind run (issue 34): its run columns
+    under the request's names, the mean wind ``wind`` (a SteadyWind)."""
+    from arecibo_casadi.simulate.request import RunRequest
+
+    gusts = {}
+    if spec["turbulence_intensity"] is not None:
+        g = _gusts(spec)
+        gusts = {
+            "turbulence_intensity": g.intensity,
+            "length_scale_m": g.length_scale_m,
+            "seed": g.seed,
+            "spectrum": g.spectrum,
+            "n_harmonics": g.n_harmonics,
+            "max_frequency_hz": g.max_frequency_hz,
+            "synthesis": g.synthesis,
+        }
+    return RunRequest(
+        duration_s=float(spec["duration_s"]),
+        output_step_s=float(spec["output_step_s"]),
+        start=spec["start"],
+        statistics_from_s=float(spec["statistics_from_s"]),
+        wind_speed_m_s=float(wind.speed_m_s),
+        wind_direction_deg=float(wind.direction_deg),
+        integrator=spec["integrator"],
+        jit=bool(spec["jit"]),
+        **gusts,
+    )
+
+
 def _dynamic_results(spec: dict, cfg, wind, static, eq0) -> dict:
     """The columns of a case's wind run: its indicators (after ``statistics_from_s``), signed extremes, fatigue
     rates, time beyond the exceedance limit and solver counters."""
-    from arecibo_casadi.model.wind import Ramp, WindField
-    from arecibo_casadi.simulate import simulate
-
     out: dict = {}
-    turb = _gusts(spec) if spec["turbulence_intensity"] is not None else None
-    in_mean = spec["start"] != "rest"
-    ramp = Ramp() if wind.speed_m_s > 0 and not in_mean else None
-    field = WindField(mean=wind, ramp=ramp, turbulence=turb)
     later = float(spec["statistics_from_s"])
-    sim = simulate(
-        cfg,
-        field,
-        spec["duration_s"],
-        integrator=spec["integrator"],
-        jit=bool(spec["jit"]),
-        output_step_s=spec["output_step_s"],
-        reference=eq0,
-        start=spec["start"],
-        statistics_from_s=later,
-    )
+    # the row as a run request: its wind field and simulate's keywords are the command line's and a run file's
+    sim = run_request(spec, wind).run(cfg, reference=eq0)
     samples = sim.frame[sim.frame.time_s > later]
     every = spec["outputs"] == "all"
     indicators = sim.indicator_values

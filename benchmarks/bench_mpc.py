@@ -86,16 +86,10 @@ def _controller(probe: _Probe, solver: str, options):
     """An MPC like the probe's, on ``solver``, prepared for the same run."""
     from arecibo_casadi.control import mpc as mpc_module
 
-    if options:
-        opts = {**mpc_module.QP_OPTIONS["osqp"], "osqp": {**mpc_module.QP_OPTIONS["osqp"]["osqp"], **options}}
-        saved = mpc_module.QP_OPTIONS["osqp"]
-        mpc_module.QP_OPTIONS["osqp"] = opts
-        try:
-            c = mpc_module.Mpc(solver=solver).prepare(probe.inputs, probe.config, probe.q0, probe.setpoint_p)
-        finally:
-            mpc_module.QP_OPTIONS["osqp"] = saved
-        return c
-    return mpc_module.Mpc(solver=solver).prepare(probe.inputs, probe.config, probe.q0, probe.setpoint_p)
+    qp_options = {"osqp": options} if options else None
+    return mpc_module.Mpc(solver=solver, qp_options=qp_options).prepare(
+        probe.inputs, probe.config, probe.q0, probe.setpoint_p
+    )
 
 
 def _quantiles(values) -> dict:

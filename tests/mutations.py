@@ -314,6 +314,34 @@ MUTATIONS = [
         "lo = np.full(n, inputs.jacks.min_tension_n + self.tension_margin_n) * self.counts",
         ("tests/test_control.py",),
     ),
+    (
+        "the relinearised MPC's sensitivity at the start's pose",
+        "arecibo_casadi/control/mpc.py",
+        "self.G = self._sensitivity(self._inputs.parameters_at(t, strokes))",
+        "self.G = self._sensitivity(self._inputs.parameters_at(0.0, strokes))",
+        ("tests/test_control.py",),
+    ),
+    (
+        "the estimator's load-cell mean as one reading",
+        "arecibo_casadi/control/estimator.py",
+        "R += [s.load_cell_sigma_n**2 / len(loads)] * n",
+        "R += [s.load_cell_sigma_n**2] * n",
+        ("tests/test_estimator.py",),
+    ),
+    (
+        "the distomats read the corners' x, not their height",
+        "arecibo_casadi/control/estimator.py",
+        'return np.concatenate([output_vector(seen), [seen["height_m"], seen["pointing_rad"]], corners[:, 2]])',
+        'return np.concatenate([output_vector(seen), [seen["height_m"], seen["pointing_rad"]], corners[:, 0]])',
+        ("tests/test_estimator.py",),
+    ),
+    (
+        "the estimator's readings not brought to the decision's time",
+        "arecibo_casadi/control/estimator.py",
+        "loads = [r + 0.5 * change[3 : 3 + n] for r in self._loads]",
+        "loads = list(self._loads)",
+        ("tests/test_estimator.py",),
+    ),
 ]
 
 

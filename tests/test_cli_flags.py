@@ -129,6 +129,7 @@ FLAGS = {
         "--track": ([], TRACK_CSV, "call"),
         "--temperature-ramp": ([], "5", "call"),
         "--controller": (["--tiedowns", "locked"], "tietrk", "call"),
+        "--sensors": (["--tiedowns", "locked", "--controller", "tietrk"], "observatory", "call"),
         "--out": ([], "DIR", "output"),
         "--format": (["--out", "DIR"], "parquet", "output"),
         # the run as a file: tests/test_request.py (the same run from the flags, the file and the API)
@@ -273,6 +274,8 @@ REFUSED = [
     ("simulate", ["--collapse-drop", "5"], "--collapse-drop"),
     ("simulate", ["--controller", "tietrk"], "--controller"),
     ("simulate", ["--controller", "mpc", "--tiedowns", "locked", "--cascade"], "--controller"),
+    ("simulate", ["--sensors", "observatory"], "--sensors"),
+    ("simulate", ["--sensors", "observatory", "--break-cable", "T3:main:1@1"], "--sensors"),
     ("simulate", ["--track", TRACK_CSV, "--zenith-deg", "5"], "--zenith-deg"),
     ("simulate", ["--track", TRACK_CSV, "--azimuth-deg", "5"], "--azimuth-deg"),
     ("simulate", ["--track", TRACK_CSV, "--carriage-zenith-deg", "5"], "--carriage-zenith-deg"),

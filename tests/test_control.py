@@ -252,3 +252,30 @@ def test_the_mpc_floor_is_a_corners_tension():
     probe._last = None
     probe.decide(60.0, here, np.zeros(n), inputs)
     assert probe.last_slack_kips < 0.5, probe.last_slack_kips
+
+
+def test_the_relinearised_mpc_recomputes_its_sensitivity_at_the_pose_it_decides_at():
+    """Issue 36 item 2: relinearised at the start's pose G is the one of prepare; along a track that moves the
+    dome the relinearised G is the central difference at the new pose (checked by a second step size), and it
+    differs from the start's (the dome's weight moves the sensitivity)."""
+    from arecibo_casadi.control.mpc import Mpc
+    from arecibo_casadi.model.wind import SteadyWind
+
+    cfg = LOCKED.replace(**{"instruments.dome_mass_kg": 60e3})
+    track = Track(times_s=(0.0, 1200.0), azimuth_deg=(0.0, 0.0), zenith_deg=(2.0, 18.0))
+    ctl = Mpc(relinearise_every=1)
+    run = simulate(cfg, SteadyWind(), 240.0, track=track, controller=ctl, **RUN)
+    assert ctl.n_relinearised == len(run.extras["decisions"])  # at every decision
+    G_run = ctl.G.copy()
+    t_last = run.extras["decisions"][-1]["time_s"]
+    strokes = np.array([run.extras["decisions"][-1][f"stroke{k}_m"] for k in range(3)])
+    ctl.relinearise(t_last, strokes)
+    # the same pose again (the rootfinder starts from another guess: its tolerance)
+    np.testing.assert_allclose(ctl.G, G_run, rtol=1e-8, atol=1e-10 * np.abs(G_run).max())
+    ctl._step_m = 0.0025
+    ctl.relinearise(t_last, strokes)
+    np.testing.assert_allclose(ctl.G, G_run, rtol=2e-3, atol=1e-9 * np.abs(G_run).max())
+    start = Mpc().prepare(ctl._inputs, cfg, ctl._inputs.q0, ctl._inputs.p_base).G
+    assert np.max(np.abs(G_run[:3] - start[:3])) > 0.01 * np.max(np.abs(start[:3]))
+    with pytest.raises(ConfigError, match="relinearise_every"):
+        Mpc(relinearise_every=-1)

@@ -63,3 +63,24 @@ def test_a_flag_beside_the_files_own_and_a_bad_file_are_one_line_each(tmp_path, 
         assert len(err.splitlines()) == 1 and named in err, err
     assert cli.main(["simulate", "--duration", "2", "--break-cable", "M4-4@1", "--save-run", str(path)]) == 2
     assert "--save-run" in capsys.readouterr().err
+
+
+def test_a_case_table_row_is_the_same_request_and_the_same_numbers(tmp_path, capsys):
+    """Issue 34: a case-table row runs through the request its columns name (sweep.run_request), so the row and the
+    flags that say the same run give one request and the same indicators."""
+    from arecibo_casadi.model.wind import SteadyWind
+    from arecibo_casadi.sweep import RUN_COLUMNS, run_case, run_request
+
+    row = {"wind_speed_m_s": 8.0, "turbulence_intensity": 0.1, "seed": 2, "duration_s": 3.0, "integrator": "rk4"}
+    spec = {**RUN_COLUMNS, **row}
+    by_row = run_request(spec, SteadyWind(speed_m_s=8.0))
+    parser = cli.build_parser()
+    by_flags = RunRequest.from_args(parser.parse_args(["simulate", *FLAGS, "--no-jit"]))
+    assert by_row.wind_field() == by_flags.wind_field()
+    assert by_row.simulate_keywords() == by_flags.simulate_keywords()
+    assert cli.main(["simulate", *FLAGS, "--json"]) == 0
+    flags = json.loads(capsys.readouterr().out)["indicators"]
+    case = run_case({"preset": "original", **row})
+    for metric in ("error_in_fp_m", "tilt_rad", "tower_deflection_t1_m"):
+        for ind in ("avg", "rms", "peak"):
+            assert case[f"{metric}_{ind}"] == pytest.approx(flags[metric][ind], rel=1e-12, abs=0), (metric, ind)

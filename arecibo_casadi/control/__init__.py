@@ -7,6 +7,8 @@ controllers that move them.
 * :mod:`.tietrk`: the observatory's focus loop as it ran it;
 * :mod:`.mpc`: a model-predictive controller built with CasADi;
 * :mod:`.registry`: the controllers' contract and their names (a new controller is one registration);
+* :mod:`.estimator`: the observatory's sensors (distomats, load cells) and the Kalman filter a controller reads
+  them through (issue 36 item 3);
 * :mod:`.bound`: the best any jack controller can do on a scenario (issue 36);
 * :mod:`.inputs`: what a run's :class:`~arecibo_casadi.simulate.run.RunLoop` asks at every chunk: the model
   parameters at its start and their rates (the instruments' angles, the temperature, the jacks' strokes).

@@ -72,6 +72,8 @@ class OperationInputs:
     #: the run's configuration and its start's static state (the controllers' models start from them)
     config: object | None = None
     q0: np.ndarray | None = None
+    #: the sensors and filter the controller reads through (:mod:`.estimator`); None: the perfect-state reference
+    estimator: object | None = None
     #: every decision of the controller: time, measurement, target, solve time
     log: list = field(default_factory=list)
     _move: Move | None = None
@@ -120,14 +122,20 @@ class OperationInputs:
         if self.controller is None:
             return
         for i, t in enumerate(times):
-            self._seen.append(measure(self.system, states[:, i], self.parameters_at(float(t))))
+            p = self.parameters_at(float(t))
+            if self.estimator is not None:
+                self.estimator.observe(float(t), states[:, i], p)
+            else:
+                self._seen.append(measure(self.system, states[:, i], p))
 
     def _decide(self, t0: float, x: np.ndarray) -> None:
         import time
 
         s_now = self.strokes_at(t0)
         p_now = self.parameters_at(t0, s_now)
-        if self._seen:  # the mean measurement since the last decision; the start's state before any
+        if self.estimator is not None:  # what the sensors read, through the filter
+            seen = self.estimator.estimate(t0, p_now)
+        elif self._seen:  # the mean measurement since the last decision; the start's state before any
             seen = {k: np.mean([m[k] for m in self._seen], axis=0) for k in self._seen[0]}
             seen = {k: (v if k == "tiedown_n" else float(v)) for k, v in seen.items()}
             self._seen = []
@@ -183,6 +191,8 @@ class OperationInputs:
                 "stroke_scale_m",
                 "tension_margin_n",
                 "solver",
+                "qp_options",
+                "relinearise_every",
             ):
                 if hasattr(self.controller, name):
                     controller[name] = _jsonable(getattr(self.controller, name))
@@ -191,6 +201,7 @@ class OperationInputs:
             "temperature_ramp": plain(self.temperature),
             "controller": controller,
             "jacks": asdict(self.jacks) if self.controller is not None else None,
+            "sensors": "perfect" if self.estimator is None else self.estimator.describe(),
         }
 
     def columns(self, times: np.ndarray, p_run: np.ndarray) -> dict[str, np.ndarray]:
@@ -248,11 +259,15 @@ def _jsonable(v):
     return v
 
 
-def operation_inputs(config, reference, p, ramped, track, temperature_ramp, controller, jacks) -> OperationInputs:
+def operation_inputs(
+    config, reference, p, ramped, track, temperature_ramp, controller, jacks, sensors=None
+) -> OperationInputs:
     """The :class:`OperationInputs` of a run of ``config`` from ``reference`` (its equilibrium at the track's
     start) with model parameters ``p``; ``controller``, a registered name (:mod:`~arecibo_casadi.control.registry`)
     or an object keeping the contract, is built and prepared here (its set point: the still-air static state with
-    the dome at the zenith at the run's start temperature)."""
+    the dome at the zenith at the run's start temperature); ``sensors`` (:func:`.estimator.estimator_for`), what it
+    reads through."""
+    from arecibo_casadi.control.estimator import estimator_for
     from arecibo_casadi.model.assemble import system_for
 
     system = system_for(config)
@@ -281,6 +296,9 @@ def operation_inputs(config, reference, p, ramped, track, temperature_ramp, cont
         # the jacks are set for the start before the run, as the observatory set up before a source rose
         s0 = np.clip(inputs.controller.initial_strokes(inputs), -inputs.jacks.travel_m, inputs.jacks.travel_m)
         inputs._move = Move(0.0, s0, s0, 0.0)
+    estimator = estimator_for(sensors)
+    if estimator is not None:  # its model starts where the jacks were set
+        inputs.estimator = estimator.prepare(inputs, config)
     return inputs
 
 

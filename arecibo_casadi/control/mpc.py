@@ -10,7 +10,8 @@ tiedown tension) follow the still-air static state:
     y_k = y_measured + [y_ff(t_k) - y_ff(t_0)] + G (s_k - s_0),   k = 1..N,
 
 with ``y_ff`` the static outputs along the run's known schedule (the track and the temperature, strokes held: the
-preview) and ``G`` the static outputs' sensitivity to the strokes (central differences at the start). The
+preview) and ``G`` the static outputs' sensitivity to the strokes (central differences at the start; with
+``relinearise_every`` recomputed at the decision's pose, issue 36 item 2). The
 measured y closes the loop on everything the model does not know (wind, its own linearisation). Each sample
 solves the quadratic programme
 
@@ -64,6 +65,12 @@ class Mpc:
     #: the weight of a kip of tiedown tension below the floor (against an output error of one scale)
     slack_weight: float = 1.0e4
     solver: str = "osqp"
+    #: the sensitivity G recomputed at the decision's own pose every this many decisions (0: once, at the start);
+    #: the dome's weight moves it along a track (issue 36 item 2)
+    relinearise_every: int = 0
+    #: options merged over :data:`QP_OPTIONS` of the solver (a nested dict merges one level down: ``{"osqp":
+    #: {"eps_abs": 1e-5}}`` changes that tolerance and keeps the others)
+    qp_options: dict | None = None
     move_s: float = 0.0
     # set by :meth:`prepare`
     setpoint: dict = field(default_factory=dict)
@@ -73,6 +80,15 @@ class Mpc:
     #: the last decision's solution and multipliers, the next one's warm start
     _last: tuple | None = field(default=None, repr=False)
     solve_times_s: list = field(default_factory=list)
+    _decisions: int = field(default=0, repr=False)
+
+    def __post_init__(self):
+        # refused where the controller is made, before any run builds a graph
+        r = self.relinearise_every
+        if not (isinstance(r, int) and not isinstance(r, bool) and r >= 0):
+            from arecibo_casadi.errors import ConfigError
+
+            raise ConfigError("mpc.relinearise_every", r, "an integer >= 0 (0: once)")
 
     def prepare(self, inputs, config, q0: np.ndarray, setpoint_p: np.ndarray, step_m: float = 0.005) -> Mpc:
         # the controller contract (control.registry): prepared in place, returned
@@ -80,22 +96,37 @@ class Mpc:
         from arecibo_casadi.control.jacks import quasi_static_outputs
 
         self._config, self._inputs, self._q = config, inputs, q0
+        self._step_m = step_m
         seen, _ = quasi_static_outputs(config, inputs.system, setpoint_p, q0)
         self.setpoint = seen
         n = inputs.n_corners
-        p0 = inputs.parameters_at(0.0, np.zeros(n))
-        cols = []
-        for k in range(n):
-            e = np.zeros(n)
-            e[k] = step_m
-            up, _ = quasi_static_outputs(config, inputs.system, p0 + self._stroke_vector(inputs, e), q0)
-            down, _ = quasi_static_outputs(config, inputs.system, p0 - self._stroke_vector(inputs, e), q0)
-            cols.append((output_vector(up) - output_vector(down)) / (2 * step_m))
-        self.G = np.column_stack(cols)
+        self.G = self._sensitivity(inputs.parameters_at(0.0, np.zeros(n)))
+        self.n_relinearised = 0
         index = inputs.index
         self.counts = np.array([inputs.p_base[index[f"tiedown{k}_count"]] for k in range(n)])
         self._build_qp(n)
         return self
+
+    def _sensitivity(self, p: np.ndarray) -> np.ndarray:
+        """G: the static outputs' derivative in each corner's stroke at parameters ``p`` (central differences)."""
+        from arecibo_casadi.control.jacks import quasi_static_outputs
+
+        inputs, n, h = self._inputs, self._inputs.n_corners, self._step_m
+        cols = []
+        for k in range(n):
+            e = np.zeros(n)
+            e[k] = h
+            up, _ = quasi_static_outputs(self._config, inputs.system, p + self._stroke_vector(inputs, e), self._q)
+            down, _ = quasi_static_outputs(self._config, inputs.system, p - self._stroke_vector(inputs, e), self._q)
+            cols.append((output_vector(up) - output_vector(down)) / (2 * h))
+        return np.column_stack(cols)
+
+    def relinearise(self, t: float, strokes: np.ndarray) -> None:
+        """G at the pose of ``t`` with the jacks at ``strokes``, and the QP's matrices from it (its sparsity, dense,
+        is unchanged: the solver built once takes the new values)."""
+        self.G = self._sensitivity(self._inputs.parameters_at(t, strokes))
+        self._build_matrices(self._inputs.n_corners)
+        self.n_relinearised += 1
 
     @staticmethod
     def _stroke_vector(inputs, strokes: np.ndarray) -> np.ndarray:
@@ -107,7 +138,16 @@ class Mpc:
         return np.concatenate([[1 / self.focus_scale_m, 1 / self.tilt_scale_rad, 1 / self.tilt_scale_rad], np.zeros(n)])
 
     def _build_qp(self, n: int) -> None:
-        """H and A of the QP in the stacked strokes s_1..s_N (3 N), built once; CasADi's conic solver on them."""
+        """H and A of the QP in the stacked strokes s_1..s_N (3 N); CasADi's conic solver on them, built once."""
+        self._build_matrices(n)
+        opts = dict(QP_OPTIONS.get(self.solver, {"error_on_fail": False}))
+        for key, value in (self.qp_options or {}).items():
+            opts[key] = {**opts[key], **value} if isinstance(value, dict) and isinstance(opts.get(key), dict) else value
+        H, A = self._H, self._A
+        self._qp = ca.conic("jacks_mpc", self.solver, {"h": ca.DM(H).sparsity(), "a": ca.DM(A).sparsity()}, opts)
+
+    def _build_matrices(self, n: int) -> None:
+        """H and A of the QP from the sensitivity G."""
         N = self.horizon
         w = self._weights(n)[:3]
         Gt = self.G[:3]  # the tracked outputs
@@ -135,8 +175,6 @@ class Mpc:
             ]
         )
         self._H, self._A, self._D, self._WG, self._w = H, A, D, WG, w
-        opts = QP_OPTIONS.get(self.solver, {"error_on_fail": False})
-        self._qp = ca.conic("jacks_mpc", self.solver, {"h": ca.DM(H).sparsity(), "a": ca.DM(A).sparsity()}, opts)
 
     def preview(self, t: float) -> np.ndarray:
         """The static outputs along the schedule at ``t`` with the strokes at zero (cached per time)."""
@@ -164,6 +202,10 @@ class Mpc:
         import time
 
         n, N, Ts = inputs.n_corners, self.horizon, self.period_s
+        if self.relinearise_every and not set_up:
+            self._decisions += 1
+            if self._decisions % self.relinearise_every == 0:
+                self.relinearise(t, strokes)
         y0 = output_vector(seen)
         base = self.preview(t)
         ys = output_vector(self.setpoint)

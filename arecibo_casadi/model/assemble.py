@@ -15,7 +15,8 @@ parameter vector ``p`` (see :mod:`.parameters`):
   at the platform (N), and the force vector of each chain on its tower top and of each tiedown group on the
   platform (N, 3 per chain or group); the feed (the dome's point on the rail) and its focus error (m), pointing
   error (rad) and offset from its commanded point (m, 3), and the composite centre of mass in the platform's
-  own frame (m; :mod:`.instruments`, docs/model.md N40);
+  own frame (m; :mod:`.instruments`, docs/model.md N40); each tiedown's top (the platform's corner, m, 3 per
+  group: where the distomats read the corners' heights, issue 36 item 3);
 * ``energy(x, p)``: kinetic and potential (gravity, cable strain, tower springs);
 * ``mass_matrix(p)``: the constant mass matrix of the velocity equations
   (node masses, platform mass, body inertia tensor), so that M vdot = F.
@@ -262,11 +263,12 @@ def _cable_loads(s: Structure, chain, pos_of, vel_of, w, eps, g, rot, sums: _Sum
     return node_force, tensions, top_forces, top_vectors, point_masses
 
 
-def _tiedown_loads(P, s: Structure, lift, centre, r_cm, rot, sums: _Sums) -> tuple[list, list, list]:
+def _tiedown_loads(P, s: Structure, lift, centre, r_cm, rot, sums: _Sums) -> tuple[list, list, list, list]:
     """The tiedowns: straight tension members from the corners to jacks below the dish (docs/model.md N28, N33):
-    each group's tension at its top, length and force on the platform (into ``sums`` with its moment)."""
+    each group's tension at its top, length, force on the platform (into ``sums`` with its moment) and its top's
+    position (the platform's corner, where the observatory's distomats read the height)."""
     radius = P.attach_radius_m
-    tiedown_top, tiedown_length, tiedown_force = [], [], []
+    tiedown_top, tiedown_length, tiedown_force, corners = [], [], [], []
     for k in range(s.n_tiedowns):
         unit = ca.vertcat(P.tiedown(k, "attach_x"), P.tiedown(k, "attach_y"), P.tiedown(k, "attach_z"))
         body = radius * (1.0 + P.platform_thermal_strain) * unit + lift - centre
@@ -299,7 +301,8 @@ def _tiedown_loads(P, s: Structure, lift, centre, r_cm, rot, sums: _Sums) -> tup
         tiedown_top.append(top)
         tiedown_length.append(length)
         tiedown_force.append(force)
-    return tiedown_top, tiedown_length, tiedown_force
+        corners.append(r_att)
+    return tiedown_top, tiedown_length, tiedown_force, corners
 
 
 def _chain_points(q, v, lay, chain, n: int, r_cm, v_cm, rot, omega):
@@ -364,7 +367,7 @@ def _expressions(q, v, w, p, s: Structure):
     node_force, tensions, top_forces, top_vectors, point_masses = _cable_loads(
         s, chain, pos_of, vel_of, w, eps, g, rot, sums
     )
-    tiedown_top, tiedown_length, tiedown_force = _tiedown_loads(P, s, lift, centre, r_cm, rot, sums)
+    tiedown_top, tiedown_length, tiedown_force, corners = _tiedown_loads(P, s, lift, centre, r_cm, rot, sums)
     platform_force, moment_body = sums.force, sums.moment
     strain_energy, gravity_energy, kinetic = sums.strain, sums.gravity, sums.kinetic
 
@@ -432,6 +435,7 @@ def _expressions(q, v, w, p, s: Structure):
         tiedown_tension=ca.vertcat(*tiedown_top) if tiedown_top else ca.SX.zeros(0),
         tiedown_length=ca.vertcat(*tiedown_length) if tiedown_length else ca.SX.zeros(0),
         tiedown_force=ca.vertcat(*tiedown_force) if tiedown_force else ca.SX.zeros(0),
+        corners=ca.vertcat(*corners) if corners else ca.SX.zeros(0),
         feed=feed,
         focus=focus,
         pointing=pointing,
@@ -511,6 +515,7 @@ def _build_system(structure: Structure) -> System:
             ex["pointing"],
             ex["feed_offset"],
             ex["centre"],
+            ex["corners"],
         ],
         ["x", "w", "p"],
         [
@@ -530,6 +535,7 @@ def _build_system(structure: Structure) -> System:
             "pointing_error",
             "feed_offset",
             "composite_centre",
+            "tiedown_top_position",
         ],
     )
     energy = ca.Function("energy", [x, p], [ex["kinetic"], ex["potential"]], ["x", "p"], ["kinetic", "potential"])

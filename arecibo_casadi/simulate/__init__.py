@@ -49,7 +49,7 @@ def _reference(config: AreciboConfig, reference: Equilibrium | None) -> Equilibr
 
 def _operation(config, reference, p, ramped, operation, x_start):
     """(the run's operation inputs or None, its start state): ``operation`` is (track, temperature_ramp, controller,
-    jacks); jacks set before the run start it from that static state."""
+    jacks, sensors); jacks set before the run start it from that static state."""
     if not ramped:
         return None, x_start
     from arecibo_casadi.control.inputs import operation_inputs
@@ -89,6 +89,8 @@ def _simulation(
         from arecibo_casadi.control.inputs import jack_moves
 
         extras["jack_moves"] = jack_moves(inputs.log, inputs.jacks.travel_m)
+        if inputs.estimator is not None:
+            extras["estimates"] = inputs.estimator.log
     if inputs is not None:
         data.update(inputs.columns(times, p_run))
     return Simulation(
@@ -132,6 +134,7 @@ def simulate(
     temperature_ramp=None,
     controller=None,
     jacks=None,
+    sensors=None,
     start: str = "rest",
     statistics_from_s: float = 0.0,
 ) -> Simulation:
@@ -153,7 +156,10 @@ def simulate(
     warms or cools the cables, ``controller`` (a name of :data:`~arecibo_casadi.control.registry.CONTROLLERS`,
     'tietrk' or 'mpc', or an object keeping its contract) moves the jacks of locked tiedowns within ``jacks``
     (:class:`~arecibo_casadi.control.jacks.Jacks`); the
-    decisions are in ``extras["decisions"]``.
+    decisions are in ``extras["decisions"]``. ``sensors`` is what the controller reads: None or 'perfect' (the mean
+    true outputs since its last decision, the reference), 'observatory' (the distomats and load cells through a
+    Kalman filter, :mod:`arecibo_casadi.control.estimator`; the filter's log in ``extras["estimates"]``), or a
+    :class:`~arecibo_casadi.control.estimator.Sensors` or ``Estimator``.
 
     ``start`` (:data:`~arecibo_casadi.simulate.run.STARTS`): ``'rest'``, the zero-wind equilibrium (or ``x0``);
     ``'mean_wind'``, the steady-wind equilibrium of the wind's mean, for a wind without a ramp: what is left to
@@ -176,6 +182,7 @@ def simulate(
     check_number("extra_damping_per_s", extra_damping_per_s)
     x0 = check_start_state(config, x0)
     config = _operation_checks(config, track, temperature_ramp, controller, jacks, x0, reference)
+    _check_sensors(sensors, controller)
     _check_start(start, statistics_from_s, duration_s, wind_field, x0, track, controller)
 
     set_phase("building the graph")
@@ -202,7 +209,9 @@ def simulate(
     problem = build_problem(ProblemShape(structure, wind_field.n_harmonics, n_window=n_window, ramped=ramped))
     # the parameters the reference holds at: the 'height' jacks keep the tension it solved (they act slowly)
     p = run_parameters(reference, extra_damping_per_s)
-    inputs, x_start = _operation(config, reference, p, ramped, (track, temperature_ramp, controller, jacks), x_start)
+    inputs, x_start = _operation(
+        config, reference, p, ramped, (track, temperature_ramp, controller, jacks, sensors), x_start
+    )
     P = problem.parameters(x_start, 0.0, wind_field.parameters(0.0, n_window), p)
     loop = RunLoop(problem, backend, options, P, f"{integrator} run", wind=wind_field, inputs=inputs)
     loop.prepare(n_out, output_step_s, chunk_outputs)  # built before the clock starts: build time is counted apart
@@ -233,6 +242,15 @@ def simulate(
         start,
         statistics_from_s,
     )
+
+
+def _check_sensors(sensors, controller) -> None:
+    """``sensors`` names a known kind (:func:`~arecibo_casadi.control.estimator.estimator_for` refuses others) and
+    has a controller to read them."""
+    from arecibo_casadi.control.estimator import estimator_for
+
+    if estimator_for(sensors) is not None and controller is None:
+        raise ConfigError("sensors", "given", "left out without a controller (nobody reads them)")
 
 
 def _check_start(start, statistics_from_s, duration_s, wind_field, x0, track, controller) -> None:

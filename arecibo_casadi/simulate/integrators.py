@@ -15,7 +15,7 @@ the shared on-disk cache (:func:`arecibo_casadi.infra.jit.compiled_function`).
 ``INTEGRATORS`` maps the public names to backends:
 
 =================  =========================================================
-cvodes-bdf         CVODES BDF, Newton with the exact sparse Jacobian (default)
+cvodes-bdf         CVODES BDF, Newton with the exact sparse Jacobian (failure runs' and the settle's default)
 cvodes-adams       CVODES Adams-Moulton, Newton with the exact Jacobian
 idas               IDAS (BDF) on the ODE written as a DAE
 collocation        CasADi Radau collocation (order 5), fixed steps, implicit
@@ -23,7 +23,7 @@ rk4                classic RK4 as the thesis ran it, fixed steps (``mapaccum``)
 radau5             Radau IIA (order 5, L-stable), fixed steps, frozen exact Jacobian
                    (:mod:`.radau`): steps not bound by the cable modes
 radau5-adaptive    the same scheme with error control (RADAU5 of Hairer and Wanner: embedded estimate,
-                   step rejection, Jacobian and LU reuse, dense output): any CasADi ODE
+                   step rejection, Jacobian and LU reuse, dense output): any CasADi ODE (a plain run's default)
 assimulo-radau5    Hairer's RADAU5 itself (assimulo, an optional extra), the reference implementation
 scipy-radau ...    ``scipy.integrate`` Radau, BDF, LSODA (CasADi Jacobian),
                    RK45, DOP853: the baseline a user would otherwise pick
@@ -660,11 +660,22 @@ class AssimuloRadau5Runner(Runner):
 
 # --------------------------------------------------------------------------- registry
 
-#: the integrator of a plain run when none is named: the fastest validated one (docs/results/integrators.md:
-#: the compiled adaptive Radau IIA, 10-30x faster than CVODES BDF on the base case at the same error)
-DEFAULT_INTEGRATOR = "radau5-adaptive"
-#: the integrator of a failure run when none is named: its many short runs between events favour CVODES BDF
-FAILURE_INTEGRATOR = "cvodes-bdf"
+#: the integrator each kind of run takes when none is named, stated once (issue 34 item 3), with its reason:
+#: * a plain run (``simulate``, ``arecibo simulate``, a run file): the fastest validated one (docs/results/
+#:   integrators.md: the compiled adaptive Radau IIA, 10-30x faster than CVODES BDF on the base case at the same
+#:   error);
+#: * a failure run: its many short runs between events favour CVODES BDF (no compile per event);
+#: * the settle: CVODES BDF held to order 2 (:mod:`.settle`: above order 2 BDF is not A-stable);
+#: * a case table's row: RK4 at the thesis's step, the method of the thesis's runs that the studies' case tables
+#:   reproduce (a row names another in its ``integrator`` column).
+DEFAULT_INTEGRATORS = {
+    "plain": "radau5-adaptive",
+    "failure": "cvodes-bdf",
+    "settle": "cvodes-bdf",
+    "case table": "rk4",
+}
+DEFAULT_INTEGRATOR = DEFAULT_INTEGRATORS["plain"]
+FAILURE_INTEGRATOR = DEFAULT_INTEGRATORS["failure"]
 
 #: the registry: public name -> Backend (the CLI's --integrator choices, the sweep's integrator column)
 INTEGRATORS: dict[str, Backend] = {}

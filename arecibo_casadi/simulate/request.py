@@ -50,6 +50,7 @@ RUN_FIELDS: dict[str, tuple[str, str, type]] = {
     "operation.track": ("track", "--track", str),
     "operation.temperature_ramp_k": ("temperature_ramp_k", "--temperature-ramp", float),
     "operation.controller": ("controller", "--controller", str),
+    "operation.sensors": ("sensors", "--sensors", str),
 }
 #: the argparse destination of each attribute (the flag's name with dashes as underscores, except these)
 _DESTS = {"ramp": "no_ramp", "n_harmonics": "harmonics", "synthesis": "gust_synthesis", "step_s": "step"}
@@ -59,7 +60,8 @@ _DESTS = {"ramp": "no_ramp", "n_harmonics": "harmonics", "synthesis": "gust_synt
 class RunRequest:
     """One wind run: its length and sampling (s), start and statistics window, the wind (m/s, deg; the ramp's
     start and end, s), the gusts (as :class:`~arecibo_casadi.model.wind.Turbulence` names them), the solver
-    (integrator and options) and the operation (a track file, a temperature ramp in K over the run, a controller).
+    (integrator and options) and the operation (a track file, a temperature ramp in K over the run, a controller and
+    what it reads: ``sensors``, :data:`~arecibo_casadi.control.estimator.SENSORS`).
     None: the face's default (the function's, as ``simulate`` states it)."""
 
     duration_s: float = 70.0
@@ -87,6 +89,7 @@ class RunRequest:
     track: str | None = None
     temperature_ramp_k: float | None = None
     controller: str | None = None
+    sensors: str | None = None
 
     def __post_init__(self):
         for name, (attr, _flag, kind) in RUN_FIELDS.items():
@@ -222,6 +225,7 @@ class RunRequest:
             "max_order": self.max_order,
             "jit": self.jit,
             "controller": self.controller,
+            "sensors": self.sensors,
             "start": self.start or "rest",
             "statistics_from_s": 0.0 if self.statistics_from_s is None else self.statistics_from_s,
         }

@@ -34,7 +34,7 @@ from arecibo_casadi.model.assemble import structure_of
 from arecibo_casadi.model.geometry import attachment_body_m, derive, tower_rest_points
 from arecibo_casadi.model.instruments import body_offset_m
 from arecibo_casadi.model.wind import CALM, SteadyWind, WindField
-from arecibo_casadi.simulate.integrators import SolverOptions, get_backend
+from arecibo_casadi.simulate.integrators import DEFAULT_INTEGRATORS, SolverOptions, get_backend
 from arecibo_casadi.simulate.metrics import mapped_outputs
 from arecibo_casadi.simulate.problem import ProblemShape, build_problem
 from arecibo_casadi.simulate.run import RunLoop, check_number, run_parameters
@@ -115,7 +115,7 @@ class SettleResult:
 #: release through metres of motion excites the lightly damped cable modes near the imaginary axis. (For the
 #: millimetre wind responses at tight tolerances the integrator study finds orders above 2 faster and still stable,
 #: docs/results/integrators.md: a different regime, not a contradiction.)
-SETTLE_INTEGRATOR = "cvodes-bdf"
+SETTLE_INTEGRATOR = DEFAULT_INTEGRATORS["settle"]
 SETTLE_MAX_ORDER = 2
 #: the fewest output steps of a settle run (its last tenth must hold at least two samples)
 MIN_SAMPLES = 10

@@ -170,9 +170,9 @@ def _drag_claim_values(config: AreciboConfig) -> dict[str, float]:
     from arecibo_casadi.model.wind import Ramp, WindField
     from arecibo_casadi.simulate import simulate
 
-    calm = np.asarray(summary(config, 0.0)["tower_top_deflection_m"])
+    eq = solve_equilibrium(config)  # the calm state: the towers' rest and the run's reference
+    calm = np.asarray(eq.summary()["tower_top_deflection_m"])
     at30 = np.asarray(summary(config, 30.0)["tower_top_deflection_m"])
-    eq = solve_equilibrium(config)
     run = simulate(
         config, WindField(mean=SteadyWind(speed_m_s=30.0), ramp=Ramp()), RUN_DURATION_S, integrator="rk4", reference=eq
     )

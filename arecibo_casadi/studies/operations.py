@@ -23,7 +23,9 @@ import numpy as np
 import pandas as pd
 
 from arecibo_casadi.config.presets import get_preset
+from arecibo_casadi.control.estimator import Sensors
 from arecibo_casadi.control.jacks import KIP_N, SLACK_N, Jacks
+from arecibo_casadi.control.mpc import Mpc
 from arecibo_casadi.control.tietrk import Tietrk
 from arecibo_casadi.control.track import LATITUDE_DEG, TemperatureRamp, source_track
 from arecibo_casadi.equilibrium import solve_equilibrium
@@ -49,6 +51,15 @@ CONTROLLERS = ("none", "tietrk", "mpc")
 #: the jacks' speed is an assumption (docs/model.md N41): the MPC again with jacks this many times faster (calm)
 FASTER_JACKS = 4.0
 FASTER = f"mpc, jacks {FASTER_JACKS:g}x faster"
+#: the MPC reading the observatory's sensors (distomats, load cells) through a Kalman filter (control.estimator),
+#: in every wind: the perfect-state "mpc" is its reference
+ESTIMATED = "mpc, observatory's sensors"
+#: the study's MPC recomputes its sensitivity every this many decisions (issue 36 item 2; 5 min at 60 s); the calm
+#: night's run linearised once at the start and one with a longer horizon test what the gap to the bound comes from
+RELINEARISE_EVERY = 5
+ONCE = "mpc, linearised once"
+LONG_HORIZON = 40
+LONGER = f"mpc, horizon {LONG_HORIZON} decisions"
 #: the optimal controller's goals (issue 26)
 GOAL_FOCUS_RMS_M = 0.5e-3
 GOAL_TILT_ARCSEC = 10.0
@@ -145,7 +156,7 @@ def night_runs(cfg, duration_s, winds, steps) -> tuple[list[dict], list[pd.DataF
     rows, series, solves = [], [], []
     base = Jacks()
     for w, (wind_name, wind) in enumerate(winds):
-        for name in CONTROLLERS + ((FASTER,) if w == 0 else ()):
+        for name in _runs(w == 0):
             clock = time.perf_counter()
             faster = name == FASTER
             run = simulate(
@@ -155,8 +166,9 @@ def night_runs(cfg, duration_s, winds, steps) -> tuple[list[dict], list[pd.DataF
                 output_step_s=OUTPUT_STEP_S,
                 track=track,
                 temperature_ramp=ramp,
-                controller=None if name == "none" else ("mpc" if faster else name),
+                controller=_controller(name),
                 jacks=Jacks(rate_m_s=FASTER_JACKS * base.rate_m_s) if faster else None,
+                sensors="observatory" if name == ESTIMATED else None,
             )
             row, hist = _night_row(run, setpoint, time.perf_counter() - clock)
             rows.append({"wind": wind_name, "controller": name, **row})
@@ -179,10 +191,28 @@ def night_runs(cfg, duration_s, winds, steps) -> tuple[list[dict], list[pd.DataF
     return rows, series, solves, setpoint
 
 
+def _runs(calm: bool) -> tuple[str, ...]:
+    """The runs of a wind: every controller, the MPC on the observatory's sensors, and (calm) on faster jacks,
+    linearised once and with a longer horizon."""
+    return CONTROLLERS + (ESTIMATED,) + ((FASTER, ONCE, LONGER) if calm else ())
+
+
+def _controller(name: str):
+    """A fresh controller of the run ``name`` (None: no controller)."""
+    if name == "none":
+        return None
+    if name == "tietrk":
+        return name
+    if name == ONCE:
+        return Mpc()
+    return Mpc(relinearise_every=RELINEARISE_EVERY, horizon=LONG_HORIZON if name == LONGER else Mpc.horizon)
+
+
 #: the bound's grid, s: the MPC decides every 60 s (control.mpc.Mpc.period_s)
 BOUND_STEP_S = 60.0
-#: the goal of issue 36: the optimal controller within this fraction of the bound
+#: the goal of issue 36: the optimal controller within this fraction of the bound (with the estimator: the second)
 BOUND_TOLERANCE = 0.20
+ESTIMATOR_TOLERANCE = 0.30
 
 
 def bound_rows(cfg, duration_s: float) -> pd.DataFrame:
@@ -234,9 +264,8 @@ def gap_rows(night: pd.DataFrame, bound: pd.DataFrame) -> pd.DataFrame:
         focus_bound = math.sqrt(b.focus_rms_mm**2 + extra_focus)
         tilt_bound = math.sqrt(b.tilt_rms_arcsec**2 + extra_tilt)
         margin, margin_bound = r.min_tiedown_kips - floor, b.min_tiedown_kips - floor
-        within = (
-            r.focus_rms_mm <= (1 + BOUND_TOLERANCE) * focus_bound and margin >= (1 - BOUND_TOLERANCE) * margin_bound
-        )
+        tol = ESTIMATOR_TOLERANCE if r.controller == ESTIMATED else BOUND_TOLERANCE
+        within = r.focus_rms_mm <= (1 + tol) * focus_bound and margin >= (1 - tol) * margin_bound
         rows.append(
             {
                 "wind": r.wind,
@@ -251,7 +280,8 @@ def gap_rows(night: pd.DataFrame, bound: pd.DataFrame) -> pd.DataFrame:
                 "tiedown_margin_bound_kips": margin_bound,
                 "stroke_used_mm": r.max_stroke_mm,
                 "stroke_bound_mm": b.max_stroke_mm,
-                "within_20pct_of_the_bound": "yes" if within else "no",
+                "tolerance": tol,
+                "within_tolerance_of_the_bound": "yes" if within else "no",
             }
         )
     return pd.DataFrame(rows)
@@ -272,6 +302,9 @@ def _night_row(run, setpoint: dict, wall_s: float) -> tuple[dict, pd.DataFrame]:
     solve = [d["qp_solve_cpu_s"] for d in decisions] if _is_mpc(run) else []
     wall = [d["qp_solve_s"] for d in decisions] if _is_mpc(run) else []
     decide = [d["decide_s"] for d in decisions]
+    # the filter's focus estimate against the true mean since the last decision (what the reference reads)
+    est = [e["focus_error_of_estimate_m"] for e in run.extras.get("estimates", []) if "focus_error_of_estimate_m" in e]
+    sig = [e["focus_sigma_m"] for e in run.extras.get("estimates", [])]
     focus_rms = float(np.sqrt(np.mean(focus**2)))
     row = {
         # the MPC's objective per sample (an error of 0.5 mm of focus or 10 arcsec of tilt costs 1), time-averaged:
@@ -291,6 +324,8 @@ def _night_row(run, setpoint: dict, wall_s: float) -> tuple[dict, pd.DataFrame]:
         "median_solve_cpu_ms": 1e3 * float(np.median(solve)) if solve else math.nan,
         "max_solve_wall_ms": 1e3 * max(wall) if wall else math.nan,
         "max_decision_ms": 1e3 * max(decide) if decide else math.nan,
+        "estimate_focus_error_rms_mm": 1e3 * float(np.sqrt(np.mean(np.square(est)))) if est else math.nan,
+        "estimate_focus_sigma_mm": 1e3 * float(np.sqrt(np.mean(np.square(sig)))) if sig else math.nan,
         "wall_s": wall_s,
         "focus_goal": at_most(1e3 * focus_rms, 1e3 * GOAL_FOCUS_RMS_M, "focus error rms, mm"),
         "tilt_goal": at_most(float(tilt.max()), GOAL_TILT_ARCSEC, "tilt, arcsec, at every sample"),
@@ -328,7 +363,9 @@ def compute(quick: bool = False) -> OperationsResults:
     duration = 600.0 if quick else NIGHT_S
     gusts = WindField(mean=SteadyWind(speed_m_s=WIND_M_S), turbulence=Turbulence(intensity=INTENSITY, seed=0))
     winds = [("calm", SteadyWind(speed_m_s=0.0))] + ([] if quick else [(f"{WIND_M_S:g} m/s turbulent", gusts)])
-    with Steps("operations", total=len(azimuths) * len(zeniths) + len(winds) * len(CONTROLLERS) + 1) as steps:
+    with Steps(
+        "operations", total=len(azimuths) * len(zeniths) + sum(len(_runs(w == 0)) for w in range(len(winds))) + 1
+    ) as steps:
         sky = pd.DataFrame(sky_rows(cfg, azimuths, zeniths, steps))
         rows, series, solves, setpoint = night_runs(cfg, duration, winds, steps)
     from arecibo_casadi.modal import modal_analysis
@@ -390,7 +427,15 @@ def _sky_figure(res: OperationsResults, out: Path, plt) -> None:
 def _night_figure(res: OperationsResults, out: Path, plt) -> None:
     s = res.series
     fig, axes = plt.subplots(5, 1, figsize=(10, 13), sharex=True)
-    styles = {"none": "tab:gray", "tietrk": "tab:blue", "mpc": "tab:red", FASTER: "tab:orange"}
+    styles = {
+        "none": "tab:gray",
+        "tietrk": "tab:blue",
+        "mpc": "tab:red",
+        FASTER: "tab:orange",
+        ESTIMATED: "tab:purple",
+        ONCE: "tab:pink",
+        LONGER: "tab:brown",
+    }
     for (wind, name), g in s.groupby(["wind", "controller"], sort=False):
         ls = "-" if wind == "calm" else ":"
         t = g["time_s"] / 3600.0
@@ -489,7 +534,7 @@ def _exceedance_lines(series: pd.DataFrame, name: str, jacks: Jacks) -> list[str
     over = (run["tilt_arcsec"] > GOAL_TILT_ARCSEC).to_numpy()
     if not over.any():
         return [f"The run '{name}' keeps the tilt within {GOAL_TILT_ARCSEC:g} arcsec at every sample.", ""]
-    floor = (jacks.min_tension_n + 2.0 * KIP_N) / KIP_N  # the MPC's floor with its margin
+    floor = (jacks.min_tension_n + Mpc().tension_margin_n) / KIP_N  # the MPC's floor with its margin
     at_floor = (run["min_tiedown_kips"] < floor + 1.0).to_numpy()
     strokes = run[[c for c in run.columns if c.startswith("stroke_t")]].to_numpy() / 1e3
     speed = np.zeros(len(run))
@@ -574,9 +619,12 @@ def _night_lines(res: OperationsResults, jacks: Jacks) -> list[str]:
         "- none: the jacks stay locked where they were set at the zenith;",
         "- `tietrk`: the observatory's loop (every 120 s; outside a 0.05 in dead band all three jacks move together "
         "to bring the platform's height back, a move of at least 45 s);",
-        "- `mpc`: `control.mpc.Mpc`, a QP on the quasi-static model linearised in the strokes, preview of the "
-        "schedule, every 60 s over 10 samples, solved by CasADi's conic interface (OSQP), tiedowns' floor "
-        "soft (5 kips a corner + 2 kips margin).",
+        "- `mpc`: `control.mpc.Mpc`, a QP on the quasi-static model linearised in the strokes (relinearised at "
+        f"the decision's pose every {RELINEARISE_EVERY} decisions), preview of the schedule, every "
+        f"{Mpc.period_s:g} s over {Mpc.horizon} samples, solved by CasADi's conic interface (OSQP), tiedowns' "
+        f"floor soft ({SLACK_N / KIP_N:g} kips a corner + {Mpc.tension_margin_n / KIP_N:g} kips margin); "
+        f"`{ONCE}` and `{LONGER}` (calm) change one of these; `{FASTER}` (calm) the jacks; `{ESTIMATED}` what the "
+        "MPC reads (below).",
         "",
         "Both controllers set the jacks for the start before the run (the observatory set up before a source "
         "rose); without a controller they stay as set at the zenith. Focus error: from the set point (the still-air "
@@ -602,7 +650,10 @@ def _bound_lines(res: OperationsResults) -> list[str]:
     b = res.bound[res.bound.jacks == "as assumed"].set_index("objective")
     g = res.gaps
     mpc = g[g.controller == "mpc"]
-    within = int((mpc.within_20pct_of_the_bound == "yes").sum())
+    within = int((mpc.within_tolerance_of_the_bound == "yes").sum())
+    est = g[g.controller == ESTIMATED]
+    within_est = int((est.within_tolerance_of_the_bound == "yes").sum())
+    night = res.night[res.night.controller == ESTIMATED]
     return [
         "## Against the physical bound",
         "",
@@ -627,6 +678,54 @@ def _bound_lines(res: OperationsResults) -> list[str]:
         "",
         f"Goal (issue 36): the optimal controller within {100 * BOUND_TOLERANCE:g} % of the bound on focus rms and "
         f"on the lowest tiedown's margin above 5 kips: met in {within} of {len(mpc)} MPC runs.",
+        "",
+        *_gap_cause_lines(g, res.night),
+        "### Reading what the observatory read",
+        "",
+        f"`{ESTIMATED}`: the MPC reads the distomats (the corners' heights every "
+        f"{Sensors().distomat_period_s:g} s, {1e3 * Sensors().distomat_sigma_m:g} mm) and the load cells "
+        f"(every second, {Sensors().load_cell_sigma_n / KIP_N:g} kips, an assumption) through a Kalman filter on "
+        "the quasi-static model (`control.estimator`, docs/model.md N46), instead of the true outputs. The filter's "
+        "focus estimate against the true state at each decision (rms), the error the filter itself expects (its "
+        "sigma, rms) and the run's focus error rms; the filter is not told of the platform's vibration in wind, "
+        "which its instantaneous distomat readings carry:",
+        "",
+        markdown_table(
+            night[["wind", "estimate_focus_error_rms_mm", "estimate_focus_sigma_mm", "focus_rms_mm"]], ".4g"
+        ),
+        "",
+        f"Goal (issue 36): with the estimator within {100 * ESTIMATOR_TOLERANCE:g} % of the bound on focus rms and "
+        f"on the lowest tiedown's margin: met in {within_est} of {len(est)} runs.",
+        "",
+    ]
+
+
+def _gap_cause_lines(g: pd.DataFrame, night: pd.DataFrame) -> list[str]:
+    """What the calm MPC's gap to the bound comes from, tested by the runs that change one thing: its model
+    relinearised along the track or linearised once, its horizon longer (every number from the gaps table)."""
+    calm = g[g.wind == "calm"].set_index("controller")
+    if not {"mpc", ONCE, LONGER} <= set(calm.index):
+        return []
+    gap = calm["focus_gap_mm"]
+    solve = night[night.wind == "calm"].set_index("controller")["median_solve_cpu_ms"]
+    base = Mpc()
+    relin, horizon = gap[ONCE] - gap["mpc"], gap["mpc"] - gap[LONGER]
+    # a change explains a part of the gap where it moves it by more than this share of it
+    said = 0.05
+    reading = [
+        f"{name} narrows the gap linearised once by {100 * part / gap[ONCE]:.0f} % "
+        f"({'a part of it' if abs(part) > said * abs(gap[ONCE]) else 'no part of it'})"
+        for name, part in (("relinearising", relin), ("the longer horizon", horizon))
+    ]
+    return [
+        f"What the calm MPC's focus gap of {gap['mpc']:.3g} mm comes from, one change at a time: linearised once at "
+        f"the start instead of every {RELINEARISE_EVERY} decisions its gap is {gap[ONCE]:.3g} mm; with a horizon of "
+        f"{LONG_HORIZON} decisions ({LONG_HORIZON * base.period_s / 60:g} min) instead of {base.horizon} "
+        f"({base.horizon * base.period_s / 60:g} min) it is {gap[LONGER]:.3g} mm. By the criterion (a change "
+        f"explains a part where it moves the gap by more than {100 * said:g} % of it): {reading[0]}, {reading[1]}. "
+        f"The jacks need {Jacks().travel_m / Jacks().rate_m_s / 3600:.3g} h to cross their travel at the assumed "
+        "speed; the bound knows the whole night. The longer horizon's QP solves in "
+        f"{solve[LONGER]:.3g} ms (median CPU; {solve['mpc']:.3g} ms at {base.horizon}).",
         "",
     ]
 
