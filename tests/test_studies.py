@@ -206,9 +206,15 @@ def test_operations_study_quick(tmp_path):
     zenith = sky[sky["zenith_deg"] == 0.0]
     assert np.ptp(zenith["min_tiedown_kips"]) < 1e-6  # at the zenith the arm's azimuth changes nothing
     night = pd.read_csv(tmp_path / "operations_night.csv", keep_default_na=False)
-    from arecibo_casadi.studies.operations import FASTER, _runs
+    from arecibo_casadi.studies.operations import ESTIMATED, FASTER, _runs
 
     assert set(night["controller"]) == set(_runs(True))
+    # the MPC on the observatory's sensors reports its filter's error and sigma; the perfect-state runs do not
+    sigma = pd.to_numeric(night["estimate_focus_sigma_mm"], errors="coerce")
+    error = pd.to_numeric(night["estimate_focus_error_rms_mm"], errors="coerce")
+    estimated = night.controller == ESTIMATED
+    assert np.all(np.isfinite(sigma[estimated])) and np.all(np.isfinite(error[estimated]))
+    assert sigma[night.controller == "mpc"].isna().all()
     # issue 36: the bound is never beaten: every run's objective at least the bound's with its own jacks (2 %: the
     # runs are sampled every second, the bound every minute)
     bound = pd.read_csv(tmp_path / "operations_bound.csv", keep_default_na=False)
