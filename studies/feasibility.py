@@ -98,8 +98,9 @@ def _holdable(y, G, setpoint, counts, jacks, tol_focus, tol_tilt):
     return float(res.x[-1]), res.x[:n] * mm
 
 
-def _check_static(cfg, track, sched_t, strokes, azimuth_deg):
-    """The static outputs at the strokes the LP chose (the linear answer checked by a static solve)."""
+def _static_checker(cfg, track, azimuth_deg):
+    """A function (times, strokes) -> the static outputs there (the LP's linear answer checked by a static solve),
+    its reference and operation inputs built once per sweep."""
     from arecibo_casadi.control.inputs import operation_inputs, ramped_parameters
     from arecibo_casadi.control.jacks import output_vector, quasi_static_outputs
     from arecibo_casadi.equilibrium import solve_equilibrium
@@ -116,13 +117,17 @@ def _check_static(cfg, track, sched_t, strokes, azimuth_deg):
     p = run_parameters(ref)
     ramped = ramped_parameters(structure_of(start).parameter_layout, True, (), True)
     inputs = operation_inputs(start, ref, p, ramped, track, None, None, None)
-    out = []
-    for t, s in zip(sched_t, strokes, strict=True):
-        pp = inputs.parameters_at(float(t))
-        pp[inputs.stroke_index] += s
-        seen, _ = quasi_static_outputs(start, inputs.system, pp, ref.q)
-        out.append(output_vector(seen))
-    return np.array(out)
+
+    def check(sched_t, strokes):
+        out = []
+        for t, s in zip(sched_t, strokes, strict=True):
+            pp = inputs.parameters_at(float(t))
+            pp[inputs.stroke_index] += s
+            seen, _ = quasi_static_outputs(start, inputs.system, pp, ref.q)
+            out.append(output_vector(seen))
+        return np.array(out)
+
+    return check
 
 
 def _tube_speed(s_star, b, za, rate_deg_s, v_hi):
@@ -178,6 +183,7 @@ def compute(quick: bool) -> dict:
             for k in range(K)
         ]
         target = np.array([sched.setpoint[0], 0.0, 0.0])
+        check = _static_checker(cfg, track, float(az))
         for name, tf, tt in TOLERANCES:
             tol = np.array([tf, tt / math.sqrt(2), tt / math.sqrt(2)])
             chosen = []
@@ -192,7 +198,7 @@ def compute(quick: bool) -> dict:
             finite = [k for k in range(K) if np.all(np.isfinite(chosen[k]))]
             if not finite:
                 continue
-            checked = _check_static(cfg, track, sched.times_s[finite], [chosen[k] for k in finite], float(az))
+            checked = check(sched.times_s[finite], [chosen[k] for k in finite])
             for j, k in enumerate(finite):
                 y = checked[j]
                 lin = sched.y_ff[k][:3] + sched.G[k][:3] @ chosen[k]
@@ -255,7 +261,7 @@ def compute(quick: bool) -> dict:
     }
 
 
-def present(res: dict, out: Path, command: str) -> Path:
+def present(res: dict, out: Path) -> Path:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -292,7 +298,7 @@ def present(res: dict, out: Path, command: str) -> Path:
     lines = [
         "# Feasibility maps: which pointings and sweeps the jacks can hold (issue 36 item 4)",
         "",
-        f"Command: `{command}`. The operations study's telescope (as observed in 2020, tiedowns locked, the dome of "
+        "The operations study's telescope (as observed in 2020, tiedowns locked, the dome of "
         f"its fit: {res['mass_kg'] / 1e3:.1f} t, a calibration), quasi-static, at the reference temperature, from "
         "the static model the controllers and the bound use (`control.bound.night_schedule`). Method and its "
         "assumptions: the script's docstring (`studies/feasibility.py`). Jacks (assumptions, docs/model.md N41): "
@@ -383,10 +389,7 @@ def main(argv=None) -> int:
 
     def run() -> int:
         res = compute(args.quick)
-        command = " ".join(
-            ["python studies/feasibility.py", *(argv if argv is not None else __import__("sys").argv[1:])]
-        )
-        print(present(res, args.out, command))
+        print(present(res, args.out))
         return 0
 
     return write_report(args.out, "feasibility", "studies/feasibility.py", argv, run)

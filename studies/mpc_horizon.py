@@ -23,8 +23,6 @@ import numpy as np
 import pandas as pd
 
 TOLERANCE = 0.20
-#: the tiedowns' floor per corner, kips (control.jacks.SLACK_N)
-SLACK_KIPS = 5.0
 
 
 class Replay:
@@ -109,9 +107,11 @@ def compute(horizons: list[int]) -> dict:
     }
 
 
-def present(res: dict, out: Path, command: str) -> Path:
+def present(res: dict, out: Path) -> Path:
+    from arecibo_casadi.control.jacks import KIP_N, Jacks
     from arecibo_casadi.report.tables import markdown_table
 
+    floor_kips = Jacks().min_tension_n / KIP_N  # a corner's floor, the bound's and the MPC's
     t = res["table"]
     t.to_csv(out / "mpc_horizon.csv", index=False)
     mpc = t[t.controller != "the bound's strokes replayed"]
@@ -121,7 +121,7 @@ def present(res: dict, out: Path, command: str) -> Path:
     lines = [
         "# The MPC's gap to the bound against its horizon (issue 36 item 2)",
         "",
-        f"Command: `{command}`. Method: the script's docstring (`studies/mpc_horizon.py`). The dome of the operations "
+        "Method: the script's docstring (`studies/mpc_horizon.py`). The dome of the operations "
         f"study's fit ({res['mass_kg'] / 1e3:.1f} t, a calibration); the calm night.",
         "",
         markdown_table(t, ".4g"),
@@ -144,7 +144,7 @@ def present(res: dict, out: Path, command: str) -> Path:
         )
         + f" (the bound's statement against its replay: {replay.focus_rms_mm - replay.focus_bound_mm:+.3g} mm). "
         f"The replay's lowest corner is {replay.min_tiedown_kips:.3g} kips against the floor of "
-        f"{SLACK_KIPS:g} ({'below it: the bound is not held to its floor, which is soft' if replay.min_tiedown_kips < SLACK_KIPS else 'above it'}); "
+        f"{floor_kips:g} ({'below it: the bound is not held to its floor, which is soft' if replay.min_tiedown_kips < floor_kips else 'above it'}); "
         f"the MPC's at the longest horizon {last.min_tiedown_kips:.3g} kips.",
         "",
         f"Wall time {res['wall_s']:.0f} s.",
@@ -168,8 +168,7 @@ def main(argv=None) -> int:
 
     def run() -> int:
         res = compute(sorted(args.horizons))
-        command = " ".join(["python studies/mpc_horizon.py", *(sys.argv[1:] if argv is None else argv)])
-        print(present(res, args.out, command))
+        print(present(res, args.out))
         return 0
 
     return write_report(args.out, "mpc_horizon", "studies/mpc_horizon.py", argv, run)

@@ -24,22 +24,27 @@ import pandas as pd
 SPEED, INTENSITY, DURATION = 10.0, 0.15, 610.0
 
 
-def _grid_rms(res, turb, wind, oversampling: int) -> float:
-    """The expected rms of cm_z over the series' lines on a grid of ``oversampling`` records."""
-    from arecibo_casadi.model.wind import SERIES_PAD
+def _grid_rms(res, turb, wind, frequencies_hz, edges) -> float:
+    """The expected rms of cm_z over series lines at ``frequencies_hz`` whose bins have ``edges``."""
     from arecibo_casadi.spectral import output_names, transfer
+
+    var = turb.bin_variances(wind, edges)  # (3, m), in the wind's axes
+    H = transfer(*res.modal_form, frequencies_hz)  # (m, y, 3) per m/s along the wind's axes
+    z = output_names(res.config).index("cm_z_m")
+    return float(np.sqrt(np.einsum("fk,kf->", np.abs(H[:, z, :]) ** 2, var)))
+
+
+def _one_record_grid(turb):
+    """The series' grid as :meth:`~arecibo_casadi.model.wind.Turbulence.series_frequencies` builds it, but over one
+    record (df = 1 / record) instead of the package's SERIES_OVERSAMPLING records: the grid that misses the heave."""
+    from arecibo_casadi.model.wind import SERIES_PAD
 
     h = turb.sample_step_s
     n = int(math.ceil(turb.record_s / h - 1e-9)) + 2 * SERIES_PAD
-    n = oversampling * n
     n += n % 2
     df = 1.0 / (n * h)
     k = np.arange(1, min(n // 2, int(math.floor(turb.max_frequency_hz / df + 1e-9)) + 1))
-    edges = np.concatenate([[0.0], np.minimum((k + 0.5) * df, turb.max_frequency_hz)])
-    var = turb.bin_variances(wind, edges)  # (3, m), in the wind's axes
-    H = transfer(*res.modal_form, k * df)  # (m, y, 3) per m/s along the wind's axes
-    z = output_names(res.config).index("cm_z_m")
-    return float(np.sqrt(np.einsum("fk,kf->", np.abs(H[:, z, :]) ** 2, var)))
+    return k * df, np.concatenate([[0.0], np.minimum((k + 0.5) * df, turb.max_frequency_hz)])
 
 
 def compute(seeds: int) -> dict:
@@ -55,10 +60,11 @@ def compute(seeds: int) -> dict:
     z = output_names(cfg).index("cm_z_m")
     grid = {
         "spectral integral": float(res.rms[z]),
+        # the package's own grid (Turbulence.series_frequencies), and the same grid over one record
         f"series grid, {SERIES_OVERSAMPLING} records (the package's)": _grid_rms(
-            res, series, wind, SERIES_OVERSAMPLING
+            res, series, wind, *series.series_frequencies()[:2]
         ),
-        "series grid, 1 record": _grid_rms(res, series, wind, 1),
+        "series grid, 1 record": _grid_rms(res, series, wind, *_one_record_grid(series)),
     }
     rows = []
     for seed in range(seeds):
@@ -79,7 +85,7 @@ def compute(seeds: int) -> dict:
     return {"grid": grid, "runs": pd.DataFrame(rows), "wall_s": time.perf_counter() - t0}
 
 
-def present(res: dict, out: Path, command: str) -> Path:
+def present(res: dict, out: Path) -> Path:
     from arecibo_casadi.report.tables import markdown_table
 
     runs = res["runs"]
@@ -95,7 +101,7 @@ def present(res: dict, out: Path, command: str) -> Path:
     lines = [
         "# The gust syntheses against the spectral integral (docs/model.md N39)",
         "",
-        f"Command: `{command}`. Method: the script's docstring (`studies/synthesis_check.py`). The original network, "
+        "Method: the script's docstring (`studies/synthesis_check.py`). The original network, "
         f"{SPEED:g} m/s, intensity {INTENSITY:g}, {DURATION:g} s from rest with the thesis's ramp.",
         "",
         "## The series' grid",
@@ -160,8 +166,7 @@ def main(argv=None) -> int:
 
     def run() -> int:
         res = compute(args.seeds)
-        command = " ".join(["python studies/synthesis_check.py", *(sys.argv[1:] if argv is None else argv)])
-        print(present(res, args.out, command))
+        print(present(res, args.out))
         return 0
 
     return write_report(args.out, "synthesis_check", "studies/synthesis_check.py", argv, run)
