@@ -6,9 +6,13 @@ controller read, the strokes then). The prepared controller is then replayed: ev
 warm start is the previous decision's, as in the run), ``--rounds`` times, with each QP solver given, side by side
 in one process, interleaved round by round:
 
-* ``osqp``: the MPC as the study runs it (OSQP through CasADi's conic interface, eps 1e-9, polished);
+* ``qpoases``: the MPC as the study runs it (its 15 knots over the night, `operations.LOOKAHEAD_KNOTS`; qpOASES,
+  an active-set solver, through CasADi's conic interface);
+* ``osqp``: the same QP on OSQP (eps 1e-9, polished), warm-started;
 * ``osqp (eps 1e-5)``: the same at the tolerance MPC practice uses (the QP's answer is a stroke in micrometres);
-* ``qpoases``: an active-set solver, warm-started on the same QP.
+* ``qpoases, 10 decisions ahead``: the shorter uniform horizon (10 knots) on qpOASES.
+
+The replayed controllers are linearised once (the study's relinearises every 5 decisions: static solves, not the QP).
 
 Each decision is timed twice: the QP solve alone (wall), and the whole decision (``decide``: the right-hand side
 from the preview, the bounds, the solve; the preview's quasi-static states are cached per time, built on the first
@@ -33,11 +37,12 @@ import numpy as np
 
 from arecibo_casadi.report.folders import write_report
 
-#: (label, solver, its options' changes): the study's MPC first
+#: (label, solver, its options' changes, knots: None the uniform 10 decisions): the study's MPC first
 SOLVERS = (
-    ("osqp", "osqp", None),
-    ("osqp (eps 1e-5)", "osqp", {"eps_abs": 1e-5, "eps_rel": 1e-5, "polish": False}),
-    ("qpoases", "qpoases", None),
+    ("qpoases", "qpoases", None, "study"),
+    ("osqp", "osqp", None, "study"),
+    ("osqp (eps 1e-5)", "osqp", {"eps_abs": 1e-5, "eps_rel": 1e-5, "polish": False}, "study"),
+    ("qpoases, 10 decisions ahead", "qpoases", None, None),
 )
 #: the goals of issue 36 item 5, s
 GOALS = {"median": 1e-3, "p99": 5e-3, "max": 10e-3}
@@ -64,8 +69,9 @@ class _Probe:
 
     def __init__(self):
         from arecibo_casadi.control.mpc import Mpc
+        from arecibo_casadi.studies.operations import LOOKAHEAD_KNOTS, MPC_SOLVER
 
-        self.mpc = Mpc()
+        self.mpc = Mpc(knots=LOOKAHEAD_KNOTS, solver=MPC_SOLVER)
         self.period_s = self.mpc.period_s
         self.calls = []
 
@@ -82,14 +88,21 @@ class _Probe:
         return self.mpc.decide(t, seen, strokes, inputs)
 
 
-def _controller(probe: _Probe, solver: str, options):
-    """An MPC like the probe's, on ``solver``, prepared for the same run."""
+def _controller(probe: _Probe, solver: str, options, knots):
+    """An MPC like the probe's (``knots`` "study": its knots; None: 10 decisions), on ``solver``, prepared for the
+    same run."""
     from arecibo_casadi.control import mpc as mpc_module
 
     qp_options = {"osqp": options} if options else None
-    return mpc_module.Mpc(solver=solver, qp_options=qp_options).prepare(
+    knots = probe.mpc.knots if knots == "study" else None
+    return mpc_module.Mpc(solver=solver, qp_options=qp_options, knots=knots).prepare(
         probe.inputs, probe.config, probe.q0, probe.setpoint_p
     )
+
+
+def _um(gap_m: float) -> str:
+    """A stroke difference in um, n/a where the rows solve different QPs."""
+    return "n/a" if np.isnan(gap_m) else f"{1e6 * gap_m:.3g}"
 
 
 def _quantiles(values) -> dict:
@@ -117,7 +130,8 @@ def _run(args) -> int:
     )
     run_s = time.perf_counter() - clock
     decisions = run.extras["decisions"]
-    controllers = {label: _controller(probe, solver, options) for label, solver, options in SOLVERS}
+    controllers = {label: _controller(probe, *rest) for label, *rest in SOLVERS}
+    same_qp = {label for label, *_, knots in SOLVERS if knots == "study"}
     qp = {label: [] for label in controllers}
     whole = {label: [] for label in controllers}
     moves = {label: [] for label in controllers}
@@ -133,11 +147,12 @@ def _run(args) -> int:
                     whole[label].append(elapsed)
                 if r == args.rounds - 1:
                     moves[label].append(np.asarray(target, dtype=float))
-    reference = np.array(moves["osqp"])
+    reference = np.array(moves[SOLVERS[0][0]])
     rows = []
     for label in controllers:
         q, w = _quantiles(qp[label]), _quantiles(whole[label])
-        gap = float(np.max(np.abs(np.array(moves[label]) - reference))) if len(reference) else 0.0
+        # the strokes' difference is a check of one QP solved twice: n/a for another horizon
+        gap = float(np.max(np.abs(np.array(moves[label]) - reference))) if label in same_qp else float("nan")
         rows.append((label, q, w, gap))
     head = (
         f"{len(probe.calls)} decisions of a {args.duration:g} s night (as_observed_2020, tiedowns locked, dome "
@@ -146,13 +161,13 @@ def _run(args) -> int:
     )
     print(head)
     print(
-        f"{'solver':<18}{'QP median ms':>13}{'p99':>8}{'max':>8}{'decide median':>15}{'p99':>8}{'max':>8}"
-        f"{'strokes vs osqp, um':>21}"
+        f"{'solver':<30}{'QP median ms':>13}{'p99':>8}{'max':>8}{'decide median':>15}{'p99':>8}{'max':>8}"
+        f"{'strokes vs the study, um':>26}"
     )
     for label, q, w, gap in rows:
         print(
-            f"{label:<18}{1e3 * q['median']:>13.3f}{1e3 * q['p99']:>8.3f}{1e3 * q['max']:>8.3f}"
-            f"{1e3 * w['median']:>15.3f}{1e3 * w['p99']:>8.3f}{1e3 * w['max']:>8.3f}{1e6 * gap:>21.3g}"
+            f"{label:<30}{1e3 * q['median']:>13.3f}{1e3 * q['p99']:>8.3f}{1e3 * q['max']:>8.3f}"
+            f"{1e3 * w['median']:>15.3f}{1e3 * w['p99']:>8.3f}{1e3 * w['max']:>8.3f}{1e6 * gap:>26.3g}"
         )
     base = rows[0][1]["median"]
     ratios = "; ".join(f"{label}: {q['median'] / base:.3g}" for label, q, _, _ in rows)
@@ -162,7 +177,7 @@ def _run(args) -> int:
             f"{k} {1e3 * w[k]:.3g} ms against {1e3 * g:g} ({'met' if w[k] < g else 'missed'})" for k, g in GOALS.items()
         )
         goal_lines.append(f"- {label}, each whole decision: {verdicts}")
-    print("median QP time / the study's osqp, side by side: " + ratios)
+    print("median QP time / the study's qpoases, side by side: " + ratios)
     print("\n".join(goal_lines))
     if args.out:
         md = [
@@ -173,15 +188,15 @@ def _run(args) -> int:
             "ratios between the solvers measured side by side in the same rounds.",
             "",
             "| solver | QP median ms | QP p99 ms | QP max ms | decision median ms | decision p99 ms | decision max ms "
-            "| largest stroke difference from osqp, um |",
+            "| largest stroke difference from the study's, um |",
             "|---|---|---|---|---|---|---|---|",
             *[
                 f"| {label} | {1e3 * q['median']:.3f} | {1e3 * q['p99']:.3f} | {1e3 * q['max']:.3f} | "
-                f"{1e3 * w['median']:.3f} | {1e3 * w['p99']:.3f} | {1e3 * w['max']:.3f} | {1e6 * gap:.3g} |"
+                f"{1e3 * w['median']:.3f} | {1e3 * w['p99']:.3f} | {1e3 * w['max']:.3f} | {_um(gap)} |"
                 for label, q, w, gap in rows
             ],
             "",
-            f"Median QP time against the study's solver (osqp, eps 1e-9), side by side: {ratios}.",
+            f"Median QP time against the study's solver (qpoases, its knots), side by side: {ratios}.",
             "",
             "The goals of issue 36 item 5 on each whole decision (median under 1 ms, 99th percentile under 5 ms, "
             "maximum under 10 ms):",
@@ -191,9 +206,9 @@ def _run(args) -> int:
             "The anchors of the field, as issue 36 states them and not measured here: OSQP solves a QP of this size "
             "in 0.5-1 ms in production MPC code (osqp.org; Stellato et al., Math. Prog. Comp. 2020); acados' SQP-RTI "
             "takes about 3 ms per iteration on nonlinear MPC (Verschueren et al., Math. Prog. Comp. 2022). The "
-            "decision here is the linear MPC of `arecibo_casadi/control/mpc.py` (3 strokes, horizon 10, soft tiedown "
-            "floors: 60 variables); its preview of the schedule (quasi-static states along the track) is computed "
-            "once per time and cached, outside these times.",
+            "decision here is the linear MPC of `arecibo_casadi/control/mpc.py` (3 strokes on 15 knots with "
+            "soft tiedown floors: 90 variables; 10 decisions ahead: 60); its preview of the schedule "
+            "(quasi-static states along the track) is computed once per time and cached, outside these times.",
             "",
         ]
         Path(args.out).write_text("\n".join(md))

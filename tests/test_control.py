@@ -279,3 +279,71 @@ def test_the_relinearised_mpc_recomputes_its_sensitivity_at_the_pose_it_decides_
     assert np.max(np.abs(G_run[:3] - start[:3])) > 0.01 * np.max(np.abs(start[:3]))
     with pytest.raises(ConfigError, match="relinearise_every"):
         Mpc(relinearise_every=-1)
+
+
+@pytest.fixture(scope="module")
+def short_night():
+    """The operations study's night for 300 s (its scenario with a 40 t dome): the bound's schedule."""
+    from arecibo_casadi.control.bound import night_schedule
+    from arecibo_casadi.studies.operations import COOLING_K, DECLINATION_DEG, scenario
+
+    cfg = scenario(40e3)
+    return night_schedule(cfg, source_track(DECLINATION_DEG, 300.0), TemperatureRamp(COOLING_K, 0, 300.0), 300.0, 60.0)
+
+
+def test_the_bounds_tiedown_floor_is_hard(short_night):
+    """Issue 36: the bound is of strokes that keep every corner at or above the floor at every grid time (a soft
+    floor let it trade the tiedowns for focus, so it was a bound of another problem): a floor above where the
+    focus-optimal strokes leave the lowest corner binds exactly, and its focus is no better; a floor no strokes
+    can hold is said to be infeasible, not given a figure."""
+    from arecibo_casadi.control.bound import jack_bound
+    from arecibo_casadi.errors import IntegrationError
+
+    free = jack_bound(short_night, Jacks(min_tension_n=0.0), "focus")
+    lowest = free.tiedown_per_corner_n.min()
+    floor = lowest + 2 * KIP_N
+    held = jack_bound(short_night, Jacks(min_tension_n=floor), "focus")
+    assert held.tiedown_per_corner_n.min() >= floor - 1e-3 * KIP_N
+    assert held.tiedown_per_corner_n.min() <= floor + 1e-2 * KIP_N  # the floor binds
+    assert held.focus_rms_m >= free.focus_rms_m * (1 - 1e-9)
+    with pytest.raises(IntegrationError, match="floor"):
+        jack_bound(short_night, Jacks(min_tension_n=0.99 * Jacks().max_force_n), "focus")
+
+
+def test_the_mpc_set_up_keeps_the_jacks_rate_after_its_first_move():
+    """The set-up before the run is free, the moves after it are not: a set-up that planned every later move free
+    (the former one) chose its strokes for the first knot alone, which the slow jacks then could not leave. The
+    set-up's plan moves by at most the jacks' rate per decision after its first knot."""
+    from arecibo_casadi.control.mpc import Mpc
+
+    cfg = LOCKED.replace(**{"instruments.dome_mass_kg": 60e3})
+    track = Track(times_s=(0.0, 1200.0), azimuth_deg=(0.0, 0.0), zenith_deg=(2.0, 18.0))
+    ctl = Mpc(knots=(1, 2, 3, 5, 10))
+    ramp = TemperatureRamp(-5.0, 0.0, 1200.0)
+    simulate(cfg, duration_s=60.0, track=track, temperature_ramp=ramp, controller=ctl, **RUN)
+    set_up = ctl.initial_strokes(ctl._inputs)
+    plan = ctl.last_plan
+    np.testing.assert_array_equal(plan[0], set_up)
+    steps = np.abs(np.diff(plan, axis=0)) / np.diff(ctl.offsets)[:, None]
+    assert np.max(steps) <= Jacks().rate_m_s * ctl.period_s * (1 + 1e-6) + 1e-9
+    assert np.max(np.abs(set_up)) > 10 * Jacks().rate_m_s * ctl.period_s  # the first move itself is free
+
+
+def test_knots_at_every_decision_are_the_uniform_horizon_and_bad_knots_are_refused():
+    """Mpc(knots=(1..N)) is Mpc(horizon=N) to the bit (the spans are 1: the same QP); knots that are not strictly
+    increasing integers >= 1, and a horizon below 1, are refused where the controller is made."""
+    from arecibo_casadi.control.mpc import Mpc
+
+    cfg = LOCKED.replace(**DOME)
+    ramp = TemperatureRamp(-5.0, 0.0, 600.0)
+    runs = [
+        simulate(cfg, duration_s=240.0, temperature_ramp=ramp, controller=c, **RUN)
+        for c in (Mpc(horizon=4), Mpc(knots=(1, 2, 3, 4)))
+    ]
+    np.testing.assert_array_equal(runs[0].states, runs[1].states)
+    assert Mpc(knots=(1, 5, 20)).horizon == 3
+    for bad in [(), (0, 1), (2, 2), (3, 1), (1.5, 2), (True, 2)]:
+        with pytest.raises(ConfigError, match="mpc.knots"):
+            Mpc(knots=bad)
+    with pytest.raises(ConfigError, match="mpc.horizon"):
+        Mpc(horizon=0)

@@ -12,11 +12,14 @@ one quadratic programme over the whole night chooses every stroke at once:
 
     min  sum_k |W (y_k - y_set)|^2
     s.t. |s_k| <= travel, |s_k - s_{k-1}| <= rate step_s (k >= 1; the set-up before the night is free),
-         tiedown_k <= max force, tiedown_k + sigma_k >= min tension, sigma_k >= 0 (penalised, as the MPC's floor)
+         min tension <= tiedown_k <= max force (each corner; a hard floor)
 
 with ``W`` the MPC's own weights (an error of 0.5 mm of focus or 10 arcsec of tilt costs 1: the bound of the
 controller's own objective), or the focus alone or the tilt alone (each metric's own floor, whatever the other
-does). What the jacks cannot remove at all, the wind's own response, is the runs' (a wind run's
+does). The floor is hard: the bound is of the strokes that keep every corner at or above it at every grid time
+(the MPC's own floor is soft, and raised by its margin: what that costs is the controller's). Where no strokes
+within the limits hold the floor, the QP is infeasible and the bound says so (IntegrationError) rather than stating
+a figure of another problem. What the jacks cannot remove at all, the wind's own response, is the runs' (a wind run's
 focus variance less the calm run's, both without control): the platform's modes are far faster than any jack.
 The bound is quasi-static and linear in the strokes at each instant (the strokes are millimetres to centimetres);
 CasADi's ``conic`` (OSQP) solves it.
@@ -37,8 +40,6 @@ from arecibo_casadi.errors import ConfigError, IntegrationError
 #: own (an error of 0.5 mm or 10 arcsec costs 1), the focus alone, the tilt alone
 _FOCUS, _TILT = 1.0 / 0.5e-3, 1.0 / (10.0 * math.pi / (180 * 3600))
 OBJECTIVES = {"mpc": (_FOCUS, _TILT, _TILT), "focus": (_FOCUS, 0.0, 0.0), "tilt": (0.0, _TILT, _TILT)}
-#: the weight of a kip below the tiedowns' floor against an output error of one scale (the MPC's)
-SLACK_WEIGHT = 1.0e4
 
 
 @dataclass(frozen=True)
@@ -52,7 +53,6 @@ class Bound:
     focus_m: np.ndarray  #: focus error less the set point's
     tilt_rad: np.ndarray  #: sqrt(roll^2 + pitch^2)
     tiedown_per_corner_n: np.ndarray  #: (times, corners): each corner's tension, the sum of its cables
-    slack_kips: float  #: the largest shortfall below the tiedowns' floor the QP needed (0: the floor held)
 
     @property
     def focus_rms_m(self) -> float:
@@ -142,8 +142,8 @@ def jack_bound(sched: Schedule, jacks: Jacks, objective: str = "mpc", rho: float
     w = np.array(OBJECTIVES[objective], dtype=float)  # per output scale: the QP's units are scales and mm
     mm, kip = 1e-3, 4448.2216
     m = K * n
-    H = np.zeros((2 * m, 2 * m))
-    g = np.zeros(2 * m)
+    H = np.zeros((m, m))
+    g = np.zeros(m)
     for k in range(K):
         sl = slice(n * k, n * (k + 1))
         Gk = w[:, None] * sched.G[k][:3] * mm  # scaled outputs per mm of stroke
@@ -155,25 +155,22 @@ def jack_bound(sched: Schedule, jacks: Jacks, objective: str = "mpc", rho: float
         D[n * k : n * (k + 1), n * k : n * (k + 1)] = np.eye(n)
         if k:
             D[n * k : n * (k + 1), n * (k - 1) : n * k] = -np.eye(n)
-    H[:m, :m] += 2 * rho * D.T @ D
-    H[m:, m:] = 2 * SLACK_WEIGHT * np.eye(m)
+    H += 2 * rho * D.T @ D
     tens = np.zeros((m, m))  # kips per mm
     ff = np.zeros(m)  # kips
     for k in range(K):
         tens[n * k : n * (k + 1), n * k : n * (k + 1)] = sched.G[k][3:] * mm / kip
         ff[n * k : n * (k + 1)] = sched.y_ff[k][3:] / kip
-    A = np.vstack([np.hstack([D, np.zeros((m, m))]), np.hstack([tens, np.eye(m)]), np.hstack([tens, np.zeros((m, m))])])
+    A = np.vstack([D, tens])
     step = jacks.rate_m_s * float(sched.times_s[1] - sched.times_s[0]) / mm if K > 1 else jacks.travel_m / mm
     travel = jacks.travel_m / mm
     lba_moves, uba_moves = np.full(m, -step), np.full(m, step)
     lba_moves[:n], uba_moves[:n] = -travel, travel  # the set-up before the night: any stroke
-    floor = np.full(m, jacks.min_tension_n / kip) - ff  # a corner's floor (the sum of its cables)
+    floor = np.full(m, jacks.min_tension_n / kip) - ff  # a corner's floor (the sum of its cables), hard
     ceiling = np.tile(jacks.max_force_n * sched.counts / kip, K) - ff
-    inf = np.full(m, np.inf)
-    lba = np.concatenate([lba_moves, floor, -inf])
-    uba = np.concatenate([uba_moves, inf, ceiling])
-    lbx = np.concatenate([np.full(m, -travel), np.zeros(m)])
-    ubx = np.concatenate([np.full(m, travel), inf])
+    lba = np.concatenate([lba_moves, floor])
+    uba = np.concatenate([uba_moves, ceiling])
+    lbx, ubx = np.full(m, -travel), np.full(m, travel)
     opts = {"osqp": {"verbose": False, "eps_abs": 1e-9, "eps_rel": 1e-9, "max_iter": 400000, "polish": True}}
     qp = ca.conic(
         "jack_bound", "osqp", {"h": ca.DM(H).sparsity(), "a": ca.DM(A).sparsity()}, {**opts, "error_on_fail": False}
@@ -182,8 +179,14 @@ def jack_bound(sched: Schedule, jacks: Jacks, objective: str = "mpc", rho: float
     stats = qp.stats()
     x = np.asarray(sol["x"]).ravel()
     if not stats.get("success", False) or not np.all(np.isfinite(x)):
-        raise IntegrationError("the jacks' bound failed", time_reached_s=0.0, detail=str(stats.get("return_status")))
-    s = x[:m].reshape(K, n) * mm
+        # an infeasible QP is the physics' answer (no strokes within the limits hold the floor), not a figure
+        raise IntegrationError(
+            "the jacks' bound failed: no strokes within the travel and rate hold every corner at its floor, or the "
+            "QP solver did not converge",
+            time_reached_s=0.0,
+            detail=str(stats.get("return_status")),
+        )
+    s = x.reshape(K, n) * mm
     y = sched.y_ff + np.einsum("kyn,kn->ky", sched.G, s)
     return Bound(
         objective=objective,
@@ -192,7 +195,6 @@ def jack_bound(sched: Schedule, jacks: Jacks, objective: str = "mpc", rho: float
         focus_m=y[:, 0] - sched.setpoint[0],
         tilt_rad=np.hypot(y[:, 1], y[:, 2]),
         tiedown_per_corner_n=y[:, 3:],
-        slack_kips=float(np.max(x[m:])) if m else 0.0,
     )
 
 

@@ -7,7 +7,7 @@ The prediction model is quasi-static and linear in the strokes: the platform's m
 than the jacks (a move of minutes), so over the horizon the outputs y = (focus error, roll, pitch, each corner's
 tiedown tension) follow the still-air static state:
 
-    y_k = y_measured + [y_ff(t_k) - y_ff(t_0)] + G (s_k - s_0),   k = 1..N,
+    y_k = y_measured + [y_ff(t_k) - y_ff(t_0)] + G (s_k - s_0),   k = 1..N,   t_k = t_0 + T_s j_k,
 
 with ``y_ff`` the static outputs along the run's known schedule (the track and the temperature, strokes held: the
 preview) and ``G`` the static outputs' sensitivity to the strokes (central differences at the start; with
@@ -15,9 +15,14 @@ preview) and ``G`` the static outputs' sensitivity to the strokes (central diffe
 measured y closes the loop on everything the model does not know (wind, its own linearisation). Each sample
 solves the quadratic programme
 
-    min sum_k |W (y_k - y_set)|^2 + rho |(s_k - s_{k-1}) / ds|^2
-    s.t. |s_k| <= travel, |s_k - s_{k-1}| <= rate Ts, tiedown_k <= max force,
-         tiedown_k + sigma_k >= min tension, sigma_k >= 0 (penalised: mu |sigma / kip|^2)
+    min sum_k dj_k [|W (y_k - y_set)|^2 + mu |sigma_k / kip|^2] + rho |(s_k - s_{k-1}) / ds|^2
+    s.t. |s_k| <= travel, |s_k - s_{k-1}| <= rate Ts dj_k, tiedown_k <= max force,
+         tiedown_k + sigma_k >= min tension, sigma_k >= 0
+
+over the horizon's knots j_k decisions ahead (``knots``; by default every decision, j_k = k, k = 1..``horizon``),
+dj_k = j_k - j_{k-1} the decisions a knot stands for (a rectangle rule of the night's objective). Sparse knots far
+ahead let one small QP look over the whole night: the jacks are so slow (a full stroke takes hours) that where
+they must be an hour on decides where they go now (docs/model.md N47).
 
 with CasADi's ``conic`` interface (OSQP; qpOASES by ``solver``), built once: only its linear term and bounds change
 between samples, each solve warm-started from the last one's solution (shifted by a sample) and multipliers.
@@ -56,6 +61,9 @@ class Mpc:
 
     period_s: float = 60.0
     horizon: int = 10
+    #: the horizon's knots in decisions ahead, strictly increasing positive integers (``None``: 1, 2, ..,
+    #: ``horizon``); given, they set ``horizon`` to their number
+    knots: tuple | None = None
     focus_scale_m: float = 0.5e-3
     tilt_scale_rad: float = 10 * ARCSEC
     stroke_scale_m: float = 1e-3
@@ -89,6 +97,29 @@ class Mpc:
             from arecibo_casadi.errors import ConfigError
 
             raise ConfigError("mpc.relinearise_every", r, "an integer >= 0 (0: once)")
+        if self.knots is not None:
+            k = tuple(self.knots)
+            ints = all(isinstance(j, int | np.integer) and not isinstance(j, bool) for j in k)
+            if not (k and ints and k[0] >= 1 and all(b > a for a, b in zip(k, k[1:], strict=False))):
+                from arecibo_casadi.errors import ConfigError
+
+                raise ConfigError("mpc.knots", self.knots, "strictly increasing integers >= 1 (decisions ahead)")
+            self.knots = tuple(int(j) for j in k)
+            self.horizon = len(self.knots)
+        elif not (isinstance(self.horizon, int) and not isinstance(self.horizon, bool) and self.horizon >= 1):
+            from arecibo_casadi.errors import ConfigError
+
+            raise ConfigError("mpc.horizon", self.horizon, "an integer >= 1 (decisions)")
+
+    @property
+    def offsets(self) -> np.ndarray:
+        """The knots in decisions ahead (j_k)."""
+        return np.asarray(self.knots if self.knots is not None else range(1, self.horizon + 1), dtype=float)
+
+    @property
+    def spans(self) -> np.ndarray:
+        """dj_k: the decisions each knot stands for."""
+        return np.diff(self.offsets, prepend=0.0)
 
     def prepare(self, inputs, config, q0: np.ndarray, setpoint_p: np.ndarray, step_m: float = 0.005) -> Mpc:
         # the controller contract (control.registry): prepared in place, returned
@@ -153,17 +184,19 @@ class Mpc:
         Gt = self.G[:3]  # the tracked outputs
         Gd = self.G[3:]  # the tiedown tensions
         WG = w[:, None] * Gt
+        span = self.spans
         H = np.zeros((n * N, n * N))
         D = np.zeros((n * N, n * N))  # differences s_k - s_{k-1} (s_0 fixed, a bound term)
         for k in range(N):
             sl = slice(n * k, n * (k + 1))
-            H[sl, sl] += WG.T @ WG
+            H[sl, sl] += span[k] * WG.T @ WG
             D[sl, sl] = np.eye(n)
             if k:
                 D[sl, slice(n * (k - 1), n * k)] = -np.eye(n)
         H += self.rho / self.stroke_scale_m**2 * D.T @ D
         m = n * N  # the slacks of the tiedowns' floor, in kips
-        H = 2 * np.block([[H, np.zeros((m, m))], [np.zeros((m, m)), self.slack_weight * np.eye(m)]])
+        slack = self.slack_weight * np.diag(np.repeat(span, n))
+        H = 2 * np.block([[H, np.zeros((m, m))], [np.zeros((m, m)), slack]])
         # rows: the moves (n N), the tiedown tensions' ceiling (n N), their floor with its slack (n N)
         kip = 4448.2216
         tensions = np.kron(np.eye(N), Gd)
@@ -210,16 +243,21 @@ class Mpc:
         base = self.preview(t)
         ys = output_vector(self.setpoint)
         # y_k = c_k + G (s_k - s_0),  c_k = y0 + ff_k - ff_0
-        c = np.array([y0 + self.preview(t + Ts * (k + 1)) - base for k in range(N)])
+        span = self.spans
+        c = np.array([y0 + self.preview(t + Ts * j) - base for j in self.offsets])
         g = np.zeros(2 * n * N)
         for k in range(N):
             r = self._w * (c[k, :3] - self.G[:3] @ strokes - ys[:3])  # weighted residual at s_k = 0
-            g[n * k : n * (k + 1)] = 2 * self._WG.T @ r
+            g[n * k : n * (k + 1)] = 2 * span[k] * self._WG.T @ r
         # the first move's difference term couples to s_0: rho |s_1 - s_0|^2 adds -2 rho s_0 to g_1
         g[:n] -= 2 * self.rho / self.stroke_scale_m**2 * strokes
-        step = 2 * inputs.jacks.travel_m if set_up else inputs.jacks.rate_m_s * Ts
-        lba_moves = np.full(n * N, -step)
-        uba_moves = np.full(n * N, step)
+        step = np.repeat(span, n) * inputs.jacks.rate_m_s * Ts
+        if set_up:
+            # the set-up before the run is free (the first move); every later move has the jacks' rate: a set-up
+            # that believed every move free would choose for the first knot alone
+            step[:n] = 2 * inputs.jacks.travel_m
+        lba_moves = -step
+        uba_moves = step.copy()
         lba_moves[:n] += strokes
         uba_moves[:n] += strokes
         # the floor is a corner's (the sum of its cables, as the record reads its 5 kips), the ceiling per jack
@@ -237,6 +275,7 @@ class Mpc:
         if self._last is not None and not set_up:
             x_prev, lam_a, lam_x = self._last
             s_prev, slack_prev = x_prev[: n * N], x_prev[n * N :]
+            # (with uneven knots the shift is a knot, not a decision: a warm start, not a prediction)
             shift = np.concatenate([s_prev[n:], s_prev[-n:]])
             warm = {"x0": np.concatenate([shift, slack_prev]), "lam_a0": lam_a, "lam_x0": lam_x}
         clock, cpu = time.perf_counter(), time.process_time()
@@ -256,6 +295,8 @@ class Mpc:
                 "the jacks' MPC failed", time_reached_s=t, detail=str(stats.get("return_status", stats))
             )
         self.last_slack_kips = float(np.max(x[n * N :]))
+        #: the strokes the decision plans at each knot (knots, corners), m: its first row is the decision
+        self.last_plan = x[: n * N].reshape(N, n)
         if not set_up:
             self._last = (x, np.asarray(sol["lam_a"]).ravel(), np.asarray(sol["lam_x"]).ravel())
         return x[:n]
