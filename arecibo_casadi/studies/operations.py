@@ -55,11 +55,17 @@ FASTER = f"mpc, jacks {FASTER_JACKS:g}x faster"
 #: in every wind: the perfect-state "mpc" is its reference
 ESTIMATED = "mpc, observatory's sensors"
 #: the study's MPC recomputes its sensitivity every this many decisions (issue 36 item 2; 5 min at 60 s); the calm
-#: night's run linearised once at the start and one with a longer horizon test what the gap to the bound comes from
+#: night's run linearised once at the start and one looking only 10 decisions ahead test what the gap to the bound
+#: comes from
 RELINEARISE_EVERY = 5
 ONCE = "mpc, linearised once"
-LONG_HORIZON = 40
-LONGER = f"mpc, horizon {LONG_HORIZON} decisions"
+#: the study's MPC looks over the whole night (160 decisions of 60 s = 9600 s) on 15 knots: every decision for the
+#: first 5 minutes, sparser beyond (control.mpc.Mpc.knots; docs/model.md N47): a full stroke of the jacks takes hours
+LOOKAHEAD_KNOTS = (1, 2, 3, 4, 5, 10, 15, 20, 30, 40, 60, 80, 100, 120, 160)
+SHORT_HORIZON = 10
+SHORT = f"mpc, {SHORT_HORIZON} decisions ahead"
+#: the study's QP solver: qpOASES gives OSQP's strokes (benchmark_mpc.md) several times faster
+MPC_SOLVER = "qpoases"
 #: the optimal controller's goals (issue 26)
 GOAL_FOCUS_RMS_M = 0.5e-3
 GOAL_TILT_ARCSEC = 10.0
@@ -193,8 +199,8 @@ def night_runs(cfg, duration_s, winds, steps) -> tuple[list[dict], list[pd.DataF
 
 def _runs(calm: bool) -> tuple[str, ...]:
     """The runs of a wind: every controller, the MPC on the observatory's sensors, and (calm) on faster jacks,
-    linearised once and with a longer horizon."""
-    return CONTROLLERS + (ESTIMATED,) + ((FASTER, ONCE, LONGER) if calm else ())
+    linearised once and looking only 10 decisions ahead."""
+    return CONTROLLERS + (ESTIMATED,) + ((FASTER, ONCE, SHORT) if calm else ())
 
 
 def _controller(name: str):
@@ -204,8 +210,10 @@ def _controller(name: str):
     if name == "tietrk":
         return name
     if name == ONCE:
-        return Mpc()
-    return Mpc(relinearise_every=RELINEARISE_EVERY, horizon=LONG_HORIZON if name == LONGER else Mpc.horizon)
+        return Mpc(knots=LOOKAHEAD_KNOTS, solver=MPC_SOLVER)
+    if name == SHORT:
+        return Mpc(horizon=SHORT_HORIZON, relinearise_every=RELINEARISE_EVERY, solver=MPC_SOLVER)
+    return Mpc(knots=LOOKAHEAD_KNOTS, relinearise_every=RELINEARISE_EVERY, solver=MPC_SOLVER)
 
 
 #: the bound's grid, s: the MPC decides every 60 s (control.mpc.Mpc.period_s)
@@ -240,7 +248,6 @@ def bound_rows(cfg, duration_s: float) -> pd.DataFrame:
                 "tilt_rms_arcsec": float(np.sqrt(np.mean(tilt**2))),
                 "min_tiedown_kips": float(b.tiedown_per_corner_n.min() / KIP_N),
                 "max_stroke_mm": 1e3 * float(np.max(np.abs(b.strokes_m))),
-                "floor_shortfall_kips": b.slack_kips,
             }
         )
     return pd.DataFrame(rows)
@@ -248,9 +255,11 @@ def bound_rows(cfg, duration_s: float) -> pd.DataFrame:
 
 def gap_rows(night: pd.DataFrame, bound: pd.DataFrame) -> pd.DataFrame:
     """Every run against the bound of the MPC's objective: the calm bound, in wind plus what the wind adds to the
-    uncontrolled night (its focus and tilt variance less the calm night's: the platform's modes are far faster than
-    any jack, so no jack removes it). The gaps (run - bound) and the goal's verdict (the run within
-    :data:`BOUND_TOLERANCE` of the bound on focus rms and on the lowest tiedown's margin above the floor)."""
+    uncontrolled night (its focus and tilt variance less the calm night's, and what the wind takes from its lowest
+    tiedown: the platform's modes are far faster than any jack, so no jack removes them). The gaps (run - bound)
+    and the goal's verdict (the run within :data:`BOUND_TOLERANCE` of the bound on focus rms, and its lowest
+    tiedown's margin above the floor no lower than the bound's less that fraction of its magnitude: in calm the
+    bound holds the floor exactly, so the run must keep it)."""
     mpc_bounds = bound[bound.objective == "mpc"].set_index("jacks")
     none = night[night.controller == "none"].set_index("wind")
     calm = none.loc["calm"]
@@ -263,9 +272,12 @@ def gap_rows(night: pd.DataFrame, bound: pd.DataFrame) -> pd.DataFrame:
         extra_tilt = max(none.loc[r.wind, "tilt_rms_arcsec"] ** 2 - calm.tilt_rms_arcsec**2, 0.0)
         focus_bound = math.sqrt(b.focus_rms_mm**2 + extra_focus)
         tilt_bound = math.sqrt(b.tilt_rms_arcsec**2 + extra_tilt)
-        margin, margin_bound = r.min_tiedown_kips - floor, b.min_tiedown_kips - floor
+        # the lowest corner the wind takes away from the uncontrolled night: the bound's lowest corner in wind less
+        # that much (taken at the uncontrolled night's lowest instant, not the bound's: an approximation)
+        wind_drop = max(calm.min_tiedown_kips - none.loc[r.wind, "min_tiedown_kips"], 0.0)
+        margin, margin_bound = r.min_tiedown_kips - floor, b.min_tiedown_kips - floor - wind_drop
         tol = ESTIMATOR_TOLERANCE if r.controller == ESTIMATED else BOUND_TOLERANCE
-        within = r.focus_rms_mm <= (1 + tol) * focus_bound and margin >= (1 - tol) * margin_bound
+        within = r.focus_rms_mm <= (1 + tol) * focus_bound and margin >= margin_bound - tol * abs(margin_bound)
         rows.append(
             {
                 "wind": r.wind,
@@ -434,7 +446,7 @@ def _night_figure(res: OperationsResults, out: Path, plt) -> None:
         FASTER: "tab:orange",
         ESTIMATED: "tab:purple",
         ONCE: "tab:pink",
-        LONGER: "tab:brown",
+        SHORT: "tab:brown",
     }
     for (wind, name), g in s.groupby(["wind", "controller"], sort=False):
         ls = "-" if wind == "calm" else ":"
@@ -621,9 +633,10 @@ def _night_lines(res: OperationsResults, jacks: Jacks) -> list[str]:
         "to bring the platform's height back, a move of at least 45 s);",
         "- `mpc`: `control.mpc.Mpc`, a QP on the quasi-static model linearised in the strokes (relinearised at "
         f"the decision's pose every {RELINEARISE_EVERY} decisions), preview of the schedule, every "
-        f"{Mpc.period_s:g} s over {Mpc.horizon} samples, solved by CasADi's conic interface (OSQP), tiedowns' "
+        f"{Mpc.period_s:g} s over {LOOKAHEAD_KNOTS[-1]} decisions ahead on {len(LOOKAHEAD_KNOTS)} knots "
+        f"({', '.join(map(str, LOOKAHEAD_KNOTS))}), solved by CasADi's conic interface ({MPC_SOLVER}), tiedowns' "
         f"floor soft ({SLACK_N / KIP_N:g} kips a corner + {Mpc.tension_margin_n / KIP_N:g} kips margin); "
-        f"`{ONCE}` and `{LONGER}` (calm) change one of these; `{FASTER}` (calm) the jacks; `{ESTIMATED}` what the "
+        f"`{ONCE}` and `{SHORT}` (every decision a knot; calm) change one of these; `{FASTER}` (calm) the jacks; `{ESTIMATED}` what the "
         "MPC reads (below).",
         "",
         "Both controllers set the jacks for the start before the run (the observatory set up before a source "
@@ -660,7 +673,7 @@ def _bound_lines(res: OperationsResults) -> list[str]:
         f"The best any jack controller can do on the calm night (`control.bound`: the whole night's strokes chosen "
         f"at once with full knowledge of the track and the temperature, every {BOUND_STEP_S:g} s, on the still-air "
         "static model relinearised in the strokes at every grid time, within the jacks' travel, rate, force and "
-        "tiedown floor), for the MPC's own objective (0.5 mm of focus or 10 arcsec of tilt cost 1) and for each "
+        "tiedown floor, the floor hard), for the MPC's own objective (0.5 mm of focus or 10 arcsec of tilt cost 1) and for each "
         "metric alone:",
         "",
         markdown_table(res.bound, ".4g"),
@@ -671,13 +684,15 @@ def _bound_lines(res: OperationsResults) -> list[str]:
         f"of focus rms is {'beyond' if b.loc['focus', 'focus_rms_mm'] > 0.5 else 'within'} what any jack "
         f"controller can reach on this night, 10 arcsec of tilt rms "
         f"{'beyond' if b.loc['tilt', 'tilt_rms_arcsec'] > 10 else 'within'} it. In wind the bound adds what the "
-        "wind adds to the uncontrolled night (no jack follows the platform's modes). Every run against the bound "
-        "of the MPC's objective with its own jacks:",
+        "wind adds to the uncontrolled night (no jack follows the platform's modes): the focus and tilt variance, "
+        "and the kips the wind takes from its lowest corner (taken at the uncontrolled night's lowest instant: an "
+        "approximation). Every run against the bound of the MPC's objective with its own jacks:",
         "",
         markdown_table(g, ".4g"),
         "",
         f"Goal (issue 36): the optimal controller within {100 * BOUND_TOLERANCE:g} % of the bound on focus rms and "
-        f"on the lowest tiedown's margin above 5 kips: met in {within} of {len(mpc)} MPC runs.",
+        f"on the lowest tiedown's margin above {SLACK_N / KIP_N:g} kips (no lower than the bound's less "
+        f"{100 * BOUND_TOLERANCE:g} % of its magnitude): met in {within} of {len(mpc)} MPC runs.",
         "",
         *_gap_cause_lines(g, res.night),
         "### Reading what the observatory read",
@@ -702,30 +717,35 @@ def _bound_lines(res: OperationsResults) -> list[str]:
 
 def _gap_cause_lines(g: pd.DataFrame, night: pd.DataFrame) -> list[str]:
     """What the calm MPC's gap to the bound comes from, tested by the runs that change one thing: its model
-    relinearised along the track or linearised once, its horizon longer (every number from the gaps table)."""
+    relinearised along the track or linearised once, its look-ahead the night's or 10 decisions (every number from
+    the gaps table)."""
     calm = g[g.wind == "calm"].set_index("controller")
-    if not {"mpc", ONCE, LONGER} <= set(calm.index):
+    if not {"mpc", ONCE, SHORT} <= set(calm.index):
         return []
     gap = calm["focus_gap_mm"]
     solve = night[night.wind == "calm"].set_index("controller")["median_solve_cpu_ms"]
-    base = Mpc()
-    relin, horizon = gap[ONCE] - gap["mpc"], gap["mpc"] - gap[LONGER]
+    base = Mpc(knots=LOOKAHEAD_KNOTS)
+    relin, horizon = gap[ONCE] - gap["mpc"], gap[SHORT] - gap["mpc"]
     # a change explains a part of the gap where it moves it by more than this share of it
     said = 0.05
     reading = [
-        f"{name} narrows the gap linearised once by {100 * part / gap[ONCE]:.0f} % "
-        f"({'a part of it' if abs(part) > said * abs(gap[ONCE]) else 'no part of it'})"
-        for name, part in (("relinearising", relin), ("the longer horizon", horizon))
+        f"{name} narrows the gap by {part:.3g} mm, {100 * part / ref:.0f} % of the gap without it "
+        f"({'a part of it' if abs(part) > said * abs(ref) else 'no part of it'})"
+        for name, part, ref in (
+            ("relinearising", relin, gap[ONCE]),
+            ("looking over the night", horizon, gap[SHORT]),
+        )
     ]
     return [
         f"What the calm MPC's focus gap of {gap['mpc']:.3g} mm comes from, one change at a time: linearised once at "
-        f"the start instead of every {RELINEARISE_EVERY} decisions its gap is {gap[ONCE]:.3g} mm; with a horizon of "
-        f"{LONG_HORIZON} decisions ({LONG_HORIZON * base.period_s / 60:g} min) instead of {base.horizon} "
-        f"({base.horizon * base.period_s / 60:g} min) it is {gap[LONGER]:.3g} mm. By the criterion (a change "
-        f"explains a part where it moves the gap by more than {100 * said:g} % of it): {reading[0]}, {reading[1]}. "
+        f"the start instead of every {RELINEARISE_EVERY} decisions its gap is {gap[ONCE]:.3g} mm; looking "
+        f"{SHORT_HORIZON} decisions ({SHORT_HORIZON * base.period_s / 60:g} min) ahead instead of "
+        f"{LOOKAHEAD_KNOTS[-1]} ({LOOKAHEAD_KNOTS[-1] * base.period_s / 60:g} min on {base.horizon} knots) it is "
+        f"{gap[SHORT]:.3g} mm. By the criterion (a change explains a part where it moves the gap by more than "
+        f"{100 * said:g} % of it): {reading[0]}; {reading[1]}. "
         f"The jacks need {Jacks().travel_m / Jacks().rate_m_s / 3600:.3g} h to cross their travel at the assumed "
-        "speed; the bound knows the whole night. The longer horizon's QP solves in "
-        f"{solve[LONGER]:.3g} ms (median CPU; {solve['mpc']:.3g} ms at {base.horizon}).",
+        "speed; the bound knows the whole night. The QP solves in "
+        f"{solve['mpc']:.3g} ms (median CPU; {solve[SHORT]:.3g} ms {SHORT_HORIZON} decisions ahead).",
         "",
     ]
 
