@@ -872,11 +872,12 @@ def cmd_spectral(args) -> int:
     wind = _wind(args)
     res = spectral_response(config, wind, turbulence, duration_s=args.duration, extra_damping_per_s=args.extra_damping)
     st = res.extremes(step)
+    metrics = res.metrics(step)
     fallback = False
     if out is not None:
-        out, fallback = _save_or_fallback(out, "spectral", lambda d: res.save(d, step))
+        out, fallback = _save_or_fallback(out, "spectral", lambda d: res.save(d, step, metrics=metrics))
     if args.json:
-        emit_json(res.summary(step, stats=st))
+        emit_json(res.summary(step, stats=st, metrics=metrics))
     else:
         print(
             f"{config.name}, {config.n_elements} elements per cable, {wind.speed_m_s:g} m/s toward "
@@ -904,6 +905,18 @@ def cmd_spectral(args) -> int:
             "its assumption holds (clump fraction, docs/model.md N44), else the synthesis's",
             file=_out(),
         )
+        width = max(len(n) for n in metrics.index)
+        print("\nthe run's metrics (as `arecibo simulate` names them; docs/model.md N48):", file=_out())
+        print(
+            f"{'metric':<{width}}  {'mean':>13}  {'rms':>11}  {'expected max':>13}  {'max from':>9}  treatment",
+            file=_out(),
+        )
+        for name, row in metrics.iterrows():
+            print(
+                f"{name:<{width}}  {row['mean']:>13.6g}  {row['rms']:>11.4e}  {row.expected_max:>13.6g}  "
+                f"{row.max_method:>9}  {row.treatment}",
+                file=_out(),
+            )
         print_warnings(res.warnings)
     return EXIT_OUTPUT_FALLBACK if fallback else 0
 

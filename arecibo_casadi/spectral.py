@@ -30,6 +30,7 @@ cases carry a warning.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import time
@@ -166,6 +167,8 @@ class SpectralResponse:
     #: (eigenvalues, C V, V^-1 B axes^T, D axes^T) in the output order: H at any frequency (:func:`transfer`)
     modal_form: tuple = ()
     warnings: list[str] = field(default_factory=list)
+    #: (state, wind velocity, parameters, eigenvectors V) of the linearisation: the run's metrics' rows from it
+    linear_point: tuple = field(default=(), repr=False, compare=False)
 
     @functools.cached_property
     def output_spectra(self) -> np.ndarray:
@@ -290,6 +293,106 @@ class SpectralResponse:
         stats["extreme_method"] = np.where(holds, "davenport", "synthesis")
         return stats
 
+    def metrics(self, output_step_s: float = 0.1, *, records: int = 16, windows: int = 4, seed: int = 0):
+        """Every metric a run of this case reports, under the run's names (issue 34 item 4: the thesis's focal-plane
+        errors, tilt and pointing accuracy, the feed's focus and pointing, the forces per chain, per real cable and
+        their utilisation), about the steady-wind equilibrium, as a DataFrame indexed by metric: ``mean``, ``rms``,
+        ``expected_max`` over :attr:`duration_s`, its ``max_standard_error`` (sampling; NaN for Davenport's),
+        ``max_method`` and ``treatment``.
+
+        A metric linear in the state (a position, an angle, a force, a utilisation) is treated exactly to first
+        order: its transfer function is the linear map of its raw rows' (:func:`metric_linearisation`), its rms
+        the spectral integral, its maximum by :meth:`extremes`' rule. A magnitude or a maximum
+        (:data:`MAGNITUDE_METRICS`: the in-plane error, the tilt, the pointing errors, the feed's offset, the
+        largest utilisation) has no first-order response where its mean is near zero: its raw rows are synthesised
+        jointly (``records`` Gaussian records of ``windows`` durations, each gust component's phases random and
+        shared by every row, sampled every ``output_step_s``) and the metric evaluated on them as a run evaluates
+        it: its mean, rms and expected maximum are sample statistics (the maximum's standard error given). The
+        focal plane and the towers' rest are the zero-wind equilibrium's, as in a run (docs/model.md N48)."""
+        import pandas as pd
+
+        from arecibo_casadi.simulate.metrics import indicator_metrics
+
+        if not (math.isfinite(output_step_s) and 0 < output_step_s <= self.duration_s):
+            raise ConfigError("output_step_s", output_step_s, f"a sampling step in (0, {self.duration_s:g}] s")
+        for name, v in (("records", records), ("windows", windows)):
+            if not (isinstance(v, int) and not isinstance(v, bool) and v >= 2):
+                raise ConfigError(name, v, "an integer >= 2")
+        cfg = self.config
+        state, w, p, V = self.linear_point
+        y0, C, D = (np.asarray(m) for m in metric_linearisation(structure_of(cfg))(state, w, p))
+        y0 = y0.ravel()
+        lam, _, right, _ = self.modal_form
+        left, Dg = C @ V, D @ self.wind.axes().T
+        reference = solve_equilibrium(cfg)  # zero wind: the focal plane and the towers' rest, as in a run
+        names, L, c, util = _linear_metrics(cfg, reference, y0.size)
+        form = (lam, L @ left, right, L @ Dg)
+        linear = dataclasses.replace(
+            self,
+            outputs=tuple(names),
+            transfer_functions=transfer(*form, self.frequencies_hz),
+            mean=L @ y0 + c,
+            modal_form=form,
+            warnings=[],
+        )
+        st = linear.extremes(output_step_s)
+        davenport = st["extreme_method"] == "davenport"
+        table = pd.DataFrame(
+            {
+                "mean": st["mean"],
+                "rms": st["rms"],
+                "expected_max": st["extreme_max"],
+                "max_standard_error": np.where(davenport, np.nan, st["synthesis_standard_error"]),
+                "max_method": st["extreme_method"],
+                "treatment": "linear",
+            }
+        )
+        # the magnitudes: the raw rows synthesised jointly on df = 1 / (windows T), each bin's gust variance the
+        # spectrum's integral over it
+        T, dt = self.duration_s, float(output_step_s)
+        per = int(round(T / dt))
+        n = windows * per
+        k = np.arange(n // 2 + 1)
+        f = self.frequencies_hz
+        edges = np.clip((k[:, None] + np.array([-0.5, 0.5])[None, :]) / (n * dt), 0.0, None)
+        var = np.empty((3, k.size))
+        for j in range(3):
+            s = self.gust_spectra[j]
+            cumulative = np.concatenate([[0.0], np.cumsum(0.5 * (s[1:] + s[:-1]) * np.diff(f))])
+            var[j] = np.diff(np.interp(edges, f, cumulative, left=0.0, right=cumulative[-1]), axis=1)[:, 0]
+        var[:, 0] = 0.0  # the mean is the equilibrium's
+        live = np.flatnonzero(var.max(axis=0) > 0)
+        H = transfer(lam, left, right, Dg, k[live] / (n * dt))  # (bins, rows, 3)
+        amplitude = np.sqrt(2.0 * var[:, live]) * (n / 2.0)
+        rng = np.random.default_rng(seed)
+        sums = {m: [0.0, 0.0] for m in MAGNITUDE_METRICS}
+        maxima = {m: [] for m in MAGNITUDE_METRICS}
+        r = _row_slices(cfg)
+        for _ in range(records):
+            phases = np.exp(2j * math.pi * rng.random((3, live.size)))
+            spectrum = np.zeros((y0.size, k.size), dtype=complex)
+            spectrum[:, live] = np.einsum("fyk,kf->yf", H, amplitude * phases)
+            raw = y0[:, None] + np.fft.irfft(spectrum, n=n, axis=1)
+            utilisations = L[util] @ raw + c[util][:, None]
+            for m, series in _magnitudes(raw, r, reference, utilisations).items():
+                sums[m][0] += float(series.sum())
+                sums[m][1] += float(np.sum(series**2))
+                maxima[m].extend(series[: windows * per].reshape(windows, per).max(axis=1))
+        count = records * n
+        for m in MAGNITUDE_METRICS:
+            mean = sums[m][0] / count
+            highs = np.asarray(maxima[m])
+            table.loc[m] = {
+                "mean": mean,
+                "rms": math.sqrt(max(sums[m][1] / count - mean**2, 0.0)),
+                "expected_max": float(highs.mean()),
+                "max_standard_error": float(highs.std(ddof=1) / math.sqrt(highs.size)),
+                "max_method": "synthesis",
+                "treatment": "magnitude: its rows synthesised",
+            }
+        table.index.name = "metric"
+        return table.loc[list(indicator_metrics(dict.fromkeys(table.index)))]
+
     def transfer_frame(self):
         """Long DataFrame: frequency_hz, output, gust (u, v, w), real, imag, magnitude."""
         import pandas as pd
@@ -314,9 +417,10 @@ class SpectralResponse:
             data[f"{name}_psd"] = self.output_spectra[i]
         return pd.DataFrame(data)
 
-    def save(self, out_dir, output_step_s: float | None = None) -> list:
+    def save(self, out_dir, output_step_s: float | None = None, *, metrics=None) -> list:
         """Write ``statistics.csv``, ``spectra.csv``, ``transfer.csv``, ``spectra.png`` and ``summary.json`` into
-        ``out_dir``; the paths. With ``output_step_s`` the statistics carry :meth:`extremes`."""
+        ``out_dir``; the paths. With ``output_step_s`` the statistics carry :meth:`extremes`; with ``metrics`` (the
+        table of :meth:`metrics`) also ``metrics.csv``, and the summary carries it."""
         from pathlib import Path
 
         import matplotlib.pyplot as plt
@@ -339,13 +443,18 @@ class SpectralResponse:
         fig.savefig(paths[3], dpi=110)
         plt.close(fig)
         file_done(paths[3])
+        if metrics is not None:
+            paths.append(out / "metrics.csv")
+            metrics.to_csv(paths[-1])
+            file_done(paths[-1])
         paths.append(out / "summary.json")
-        paths[-1].write_text(dumps(self.summary(output_step_s, stats=stats), indent=2))
+        paths[-1].write_text(dumps(self.summary(output_step_s, stats=stats, metrics=metrics), indent=2))
         file_done(paths[-1])
         return paths
 
-    def summary(self, output_step_s: float | None = None, *, stats=None) -> dict:
-        """The response as a JSON-ready dict; with ``output_step_s`` the statistics carry :meth:`extremes`."""
+    def summary(self, output_step_s: float | None = None, *, stats=None, metrics=None) -> dict:
+        """The response as a JSON-ready dict; with ``output_step_s`` the statistics carry :meth:`extremes`; with
+        ``metrics`` (the table of :meth:`metrics`) the run's metrics under ``"metrics"``."""
         from arecibo_casadi.infra.provenance import provenance
 
         if stats is None:
@@ -363,13 +472,8 @@ class SpectralResponse:
             "duration_s": self.duration_s,
             "n_frequencies": len(self.frequencies_hz),
             "extremes_sampled_every_s": output_step_s,
-            "statistics": {
-                name: {
-                    k: (v if isinstance(v, str) else bool(v) if isinstance(v, (bool, np.bool_)) else float(v))
-                    for k, v in row.items()
-                }
-                for name, row in stats.iterrows()
-            },
+            "statistics": _json_rows(stats),
+            **({} if metrics is None else {"metrics": _json_rows(metrics)}),
             "solve_time_s": self.solve_time_s,
             "warnings": self.warnings,
             "provenance": provenance(
@@ -378,6 +482,18 @@ class SpectralResponse:
                 duration_s=self.duration_s,
             ),
         }
+
+
+def _json_rows(table) -> dict:
+    """A table's rows as JSON-ready dicts (strings kept, booleans and numbers converted; NaN stays NaN for the
+    strict writer to refuse or null, as the provenance module does)."""
+    return {
+        name: {
+            k: (v if isinstance(v, str) else bool(v) if isinstance(v, (bool, np.bool_)) else float(v))
+            for k, v in row.items()
+        }
+        for name, row in table.iterrows()
+    }
 
 
 def spectral_response(
@@ -444,9 +560,154 @@ def spectral_response(
         eigenvalues=lam,
         solve_time_s=elapsed,
         modal_form=(lam, rot @ left, right, rot @ D_g),
+        linear_point=(eq.state, wind.vector(), p, V),
     )
     result.warnings.extend(_linearity_warnings(result))
     return result
+
+
+# ---- the run's metrics in the frequency domain (issue 34 item 4) ------------------------------------------------
+
+#: the raw rows of :func:`metric_linearisation`, in order, with their lengths ("chains", "tiedowns": one per chain
+#: or tiedown group): the quantities every metric of a run is a function of
+METRIC_ROWS = (
+    ("cm", 3),
+    ("euler", 3),
+    ("focus", 1),
+    ("pointing_cross", 3),
+    ("pointing_dot", 1),
+    ("feed_offset", 3),
+    ("body_z", 3),
+    ("deflection", 3),
+    ("first_tension", "chains"),
+    ("top_force", "chains"),
+    ("tiedown", "tiedowns"),
+)
+#: the run's metrics that are a magnitude (a norm, an angle between directions) or a maximum of their raw rows: no
+#: first-order response where their mean is zero, so their statistics are taken from a Gaussian synthesis of the
+#: raw rows (jointly, the gusts' phases shared) and the metric evaluated on it exactly (docs/model.md N48)
+MAGNITUDE_METRICS = (
+    "error_in_fp_m",
+    "tilt_rad",
+    "pointing_accuracy_m",
+    "pointing_error_arcsec",
+    "feed_position_error_m",
+    "max_utilisation",
+)
+
+
+@functools.lru_cache(maxsize=16)
+def metric_linearisation(structure: Structure) -> ca.Function:
+    """(x, w, p) -> y, C = dy/dx, D = dy/dw of the raw rows of a run's metrics (:data:`METRIC_ROWS`): the centre of
+    mass (m), the Euler angles (rad), the feed's focus error (m), the cross and dot products of the feed's direction
+    from the dish's centre with its commanded direction (m: the pointing error is their angle), the feed's offset
+    (m, 3), the platform's body Z axis (its horizontal part's length is the tilt's sine), each tower's deflection
+    (m), each chain's first element's tension and force on its tower top and each tiedown group's tension (N)."""
+    from arecibo_casadi.model.instruments import arc_direction
+
+    system = build_system(structure)
+    lay, idx = system.layout, structure.parameter_layout.index
+    x = ca.SX.sym("x", system.nx)
+    w = ca.SX.sym("w", 3)
+    p = ca.SX.sym("p", structure.parameter_layout.size)
+    out = system.outputs(x=x, w=w, p=p)
+    d = out["feed_position"] - ca.vertcat(0, 0, p[idx["dish_centre_z_m"]])
+    command = arc_direction(p[idx["azimuth_rad"]], p[idx["dome_zenith_rad"]], 1.0)
+    phi, theta = x[lay.euler.start], x[lay.euler.start + 1]
+    body_z = ca.vertcat(ca.cos(phi) * ca.sin(theta), ca.sin(phi), ca.cos(theta) * ca.cos(phi))
+    first = [out["tensions"][c * structure.n_elements] for c in range(lay.n_chains)]
+    y = ca.vertcat(
+        x[lay.cm],
+        x[lay.euler],
+        out["focus_error"],
+        ca.cross(d, command),
+        ca.dot(d, command),
+        out["feed_offset"],
+        body_z,
+        out["tower_deflection"],
+        *first,
+        out["tower_top_force"],
+        out["tiedown_tension"],
+    )
+    return ca.Function(
+        "spectral_metric_linearisation",
+        [x, w, p],
+        [y, ca.jacobian(y, x), ca.jacobian(y, w)],
+        ["x", "w", "p"],
+        ["y", "C", "D"],
+    )
+
+
+def _row_slices(config: AreciboConfig) -> dict[str, slice]:
+    d = derive(config)
+    sizes = {"chains": len(d.chains), "tiedowns": len(d.tiedowns)}
+    out, start = {}, 0
+    for name, size in METRIC_ROWS:
+        n = sizes.get(size, size)
+        out[name] = slice(start, start + n)
+        start += n
+    return out
+
+
+def _linear_metrics(config: AreciboConfig, reference: Equilibrium, n_rows: int):
+    """The run's metrics that are linear in the raw rows: names, L (metrics, rows) and offsets c, metric = L y + c
+    (the definitions of :func:`arecibo_casadi.simulate.metrics.time_series_columns`, in its names)."""
+    from arecibo_casadi.model.loads import group_index
+    from arecibo_casadi.simulate.metrics import TOWERS, chain_label
+
+    r = _row_slices(config)
+    d = derive(config)
+    names, rows, offsets = [], [], []
+
+    def add(name, coefficients: dict, offset=0.0):
+        row = np.zeros(n_rows)
+        for i, v in coefficients.items():
+            row[i] += v
+        names.append(name)
+        rows.append(row)
+        offsets.append(offset)
+
+    cm, eu = r["cm"].start, r["euler"].start
+    add("error_out_fp_m", {cm + 2: 1.0}, -float(reference.cm_position_m[2]))
+    for i, name in enumerate(("cm_x_m", "cm_y_m", "cm_z_m")):
+        add(name, {cm + i: 1.0})
+    for i, name in enumerate(("phi_rad", "theta_rad", "psi_rad")):
+        add(name, {eu + i: 1.0})
+    add("focus_error_m", {r["focus"].start: 1.0})
+    for c, ch in enumerate(d.chains):  # in the run's column order
+        add(f"first_element_tension_{chain_label(ch.name)}_n", {r["first_tension"].start + c: 1.0})
+        add(f"tower_top_tension_{chain_label(ch.name)}_n", {r["top_force"].start + c: 1.0})
+    for c, t in enumerate(TOWERS):
+        add(f"tower_deflection_{t}_m", {r["deflection"].start + c: 1.0}, -float(reference.tower_top_deflection_m[c]))
+    for k, td in enumerate(d.tiedowns):
+        add(f"tiedown_tension_{chain_label(td.name)}_n", {r["tiedown"].start + k: 1.0})
+    utilisation = []
+    for g in group_index(config):
+        kind_of, i = g["source"]
+        row = (r["top_force"] if kind_of == "chain" else r["tiedown"]).start + i
+        label = chain_label(g["cable"])
+        add(f"tension_per_real_cable_{label}_n", {row: g["share"]})
+        add(f"utilisation_{label}", {row: g["share"] / g["strength"]})
+        utilisation.append(len(names) - 1)
+    return names, np.array(rows), np.array(offsets), utilisation
+
+
+def _magnitudes(raw: np.ndarray, r: dict, reference: Equilibrium, utilisations: np.ndarray) -> dict:
+    """The magnitude metrics of :data:`MAGNITUDE_METRICS` from raw rows (rows, samples), exactly as a run computes
+    them (:func:`arecibo_casadi.simulate.metrics.time_series_columns`); ``utilisations`` (groups, samples)."""
+    cm = raw[r["cm"]]
+    bz = raw[r["body_z"]]
+    tilt = np.arctan2(np.hypot(bz[0], bz[1]), bz[2])
+    cross = raw[r["pointing_cross"]]
+    return {
+        "error_in_fp_m": np.hypot(cm[0] - reference.cm_position_m[0], cm[1] - reference.cm_position_m[1]),
+        "tilt_rad": tilt,
+        "pointing_accuracy_m": cm[2] * np.tan(tilt),
+        "pointing_error_arcsec": np.degrees(np.arctan2(np.linalg.norm(cross, axis=0), raw[r["pointing_dot"]][0]))
+        * 3600.0,
+        "feed_position_error_m": np.linalg.norm(raw[r["feed_offset"]], axis=0),
+        "max_utilisation": utilisations.max(axis=0) if len(utilisations) else np.zeros(raw.shape[1]),
+    }
 
 
 def _linearity_warnings(res: SpectralResponse) -> list[str]:

@@ -226,3 +226,51 @@ def test_the_extremes_set_both_maxima_side_by_side_and_pick_by_the_clump_fractio
     assert (st.synthesised_max[moving] > st["mean"][moving]).all()
     with pytest.raises(ConfigError, match="output_step_s"):
         res.extremes(0.0)
+
+
+@pytest.fixture(scope="module")
+def locked_case():
+    """The record's telescope with its tiedowns locked (chains, tiedowns and their cable groups) in 10 m/s."""
+    cfg = ac.get_preset("as_observed_2020").replace(**{"network.tiedowns": "locked"})
+    res = spectral_response(cfg, WIND, Turbulence(intensity=0.1))
+    return cfg, res, res.metrics(0.1)
+
+
+def test_the_spectral_response_reports_every_metric_a_run_reports_by_its_name(locked_case):
+    """Issue 34 item 4: `arecibo spectral` and `arecibo simulate` answer one question under one set of names: the
+    spectral table's metrics are the run's indicator metrics, in the run's order (the thesis's focal-plane errors,
+    tilt and pointing accuracy, the feed's, forces per chain, per real cable, utilisations, the tiedowns)."""
+    cfg, _, table = locked_case
+    run = ac.simulate(cfg, WindField(mean=WIND, turbulence=Turbulence(intensity=0.1)), 2.0, output_step_s=1.0)
+    assert list(table.index) == list(run.indicators.index)
+    assert {"error_in_fp_m", "tilt_rad", "pointing_error_arcsec", "utilisation_t1_tiedown"} <= set(table.index)
+    assert np.all(np.isfinite(table[["mean", "rms", "expected_max"]].to_numpy(dtype=float)))
+
+
+def test_the_linear_metrics_are_their_rows_and_the_magnitudes_keep_their_second_moment(locked_case):
+    """A linear metric is its raw output's linear map exactly (the chain's force, the centre's height less the
+    zero-wind reference, a utilisation the real cable's tension over its strength); a magnitude, synthesised, keeps
+    the exact second moment of its Gaussian components: E|v|^2 = |mean v|^2 + the components' variances (the
+    in-plane error from the centre's x and y about the zero-wind reference; 3 %: the synthesis's sampling)."""
+    from arecibo_casadi.model.loads import group_index
+
+    cfg, res, table = locked_case
+    st = res.statistics
+    assert table.loc["tower_top_tension_t1_main_n", "rms"] == pytest.approx(
+        st.loc["tower_top_force_t1_main_n", "rms"], rel=1e-12
+    )
+    ref = ac.solve_equilibrium(cfg)
+    assert table.loc["error_out_fp_m", "mean"] == pytest.approx(
+        st.loc["cm_z_m", "mean"] - ref.cm_position_m[2], abs=1e-12
+    )
+    assert table.loc["error_out_fp_m", "rms"] == pytest.approx(st.loc["cm_z_m", "rms"], rel=1e-12)
+    strength = {g["cable"].lower().replace(":", "_"): g["strength"] for g in group_index(cfg)}
+    for label in ("t1_main", "t1_tiedown"):
+        ratio = table.loc[f"utilisation_{label}", "rms"] / table.loc[f"tension_per_real_cable_{label}_n", "rms"]
+        assert ratio == pytest.approx(1 / strength[label], rel=1e-9)
+    x, y = table.loc["cm_x_m"], table.loc["cm_y_m"]
+    second = (x["mean"] - ref.cm_position_m[0]) ** 2 + (y["mean"] - ref.cm_position_m[1]) ** 2 + x.rms**2 + y.rms**2
+    e = table.loc["error_in_fp_m"]
+    assert e["mean"] ** 2 + e.rms**2 == pytest.approx(second, rel=0.03)
+    assert table.loc["error_in_fp_m", "treatment"].startswith("magnitude")
+    assert table.loc["max_utilisation", "mean"] >= table.filter(like="utilisation_", axis=0)["mean"].max() - 1e-9
