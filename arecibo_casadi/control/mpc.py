@@ -43,6 +43,9 @@ import numpy as np
 from arecibo_casadi.control.jacks import output_vector
 
 ARCSEC = math.pi / (180 * 3600)
+#: knots that look over a night (160 decisions of 60 s = 2.67 h, the record's tracking time) on 15 knots: every
+#: decision for the first 5, sparser beyond (docs/model.md N47); the registry's "mpc" and the operations study use them
+NIGHT_KNOTS = (1, 2, 3, 4, 5, 10, 15, 20, 30, 40, 60, 80, 100, 120, 160)
 #: the QP solvers' options: OSQP (the default) is silent; qpOASES (as fast) prints its licence banner on first use,
 #: which would land in a command's output (and break --json)
 QP_OPTIONS = {

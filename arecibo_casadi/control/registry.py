@@ -41,9 +41,10 @@ def _tietrk():
 
 
 def _mpc():
-    from arecibo_casadi.control.mpc import Mpc
+    from arecibo_casadi.control.mpc import NIGHT_KNOTS, Mpc
 
-    return Mpc()
+    # looking over the night: the jacks are too slow for a 10-minute horizon to set them up (docs/model.md N47)
+    return Mpc(knots=NIGHT_KNOTS)
 
 
 #: name -> factory of a fresh, unprepared controller

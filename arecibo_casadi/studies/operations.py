@@ -25,7 +25,7 @@ import pandas as pd
 from arecibo_casadi.config.presets import get_preset
 from arecibo_casadi.control.estimator import Sensors
 from arecibo_casadi.control.jacks import KIP_N, SLACK_N, Jacks
-from arecibo_casadi.control.mpc import Mpc
+from arecibo_casadi.control.mpc import NIGHT_KNOTS, Mpc
 from arecibo_casadi.control.tietrk import Tietrk
 from arecibo_casadi.control.track import LATITUDE_DEG, TemperatureRamp, source_track
 from arecibo_casadi.equilibrium import solve_equilibrium
@@ -61,7 +61,7 @@ RELINEARISE_EVERY = 5
 ONCE = "mpc, linearised once"
 #: the study's MPC looks over the whole night (160 decisions of 60 s = 9600 s) on 15 knots: every decision for the
 #: first 5 minutes, sparser beyond (control.mpc.Mpc.knots; docs/model.md N47): a full stroke of the jacks takes hours
-LOOKAHEAD_KNOTS = (1, 2, 3, 4, 5, 10, 15, 20, 30, 40, 60, 80, 100, 120, 160)
+LOOKAHEAD_KNOTS = NIGHT_KNOTS
 SHORT_HORIZON = 10
 SHORT = f"mpc, {SHORT_HORIZON} decisions ahead"
 #: the study's QP solver: qpOASES gives OSQP's strokes (benchmark_mpc.md) several times faster
