@@ -969,7 +969,8 @@ def _print_indicators(summary: dict) -> None:
     if moves is not None:
         kind = summary["operation"]["controller"]["kind"]
         said = (
-            f"jacks ({kind}): {moves['n_moves']} move(s) in {moves['n_decisions']} decisions, strokes commanded "
+            f"jacks ({kind}): set up to {moves['set_up_stroke_m'] * 1e3:.3g} mm before the run, "
+            f"{moves['n_moves']} move(s) in {moves['n_decisions']} decisions, strokes commanded "
             f"{moves['stroke_commanded_m'] * 1e3:.3g} mm in all, largest stroke {moves['largest_stroke_m'] * 1e3:.3g} "
             f"mm of the {moves['travel_m'] * 1e3:.4g} mm travel, {moves['decisions_at_travel_limit']} decision(s) at "
             "the travel limit"

@@ -170,13 +170,16 @@ def test_a_controlled_run_counts_its_moves_and_says_when_the_jacks_never_moved(c
 
     argv = ["simulate", "--preset", "as_observed_2020", "--tiedowns", "locked", "--duration", "600"]
     assert main([*argv, "--controller", "tietrk"]) == 0
-    assert "jacks (Tietrk): 0 move(s) in 5 decisions" in capsys.readouterr().out
+    assert "0 move(s) in 5 decisions" in capsys.readouterr().out
     assert main([*argv, "--controller", "mpc", "--temperature-ramp", "-5", "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     moves = summary["jack_moves"]
     assert moves["n_moves"] == sum(d["moved"] for d in summary["decisions"]) > 0
     assert moves == jack_moves(summary["decisions"], summary["operation"]["jacks"]["travel_m"])
-    assert 0 < moves["largest_stroke_m"] <= moves["stroke_commanded_m"]
+    # the strokes start at the set-up's (the controller's first move, before the run)
+    set_up = max(abs(v) for k, v in summary["decisions"][0].items() if k.startswith("stroke") and k.endswith("_m"))
+    assert moves["set_up_stroke_m"] == set_up
+    assert 0 < moves["largest_stroke_m"] <= moves["stroke_commanded_m"] + set_up + 1e-12
     log = [{"moved": True, "stroke0_m": 0.0, "target0_m": 0.3048}, {"moved": False, "stroke0_m": 0.3048}]
     assert jack_moves(log, 0.3048)["decisions_at_travel_limit"] == 1
 
@@ -347,3 +350,16 @@ def test_knots_at_every_decision_are_the_uniform_horizon_and_bad_knots_are_refus
             Mpc(knots=bad)
     with pytest.raises(ConfigError, match="mpc.horizon"):
         Mpc(horizon=0)
+
+
+def test_the_bound_measures_its_outputs_between_the_grid_times_as_a_run_does():
+    """The bound's objective is the time mean of the square of its outputs interpolated linearly between the grid
+    times (the jacks move between them; a run is measured every second): a ramp from 0 to 1 has a mean square of
+    1/3, which its grid points alone (0, 1: 1/2) misstate; a constant its square; the weights positive definite."""
+    from arecibo_casadi.control.bound import interval_weights, time_mean_square
+
+    ramp = np.linspace(0.0, 1.0, 2)
+    assert time_mean_square(ramp) == pytest.approx(1 / 3)
+    assert time_mean_square(np.linspace(0.0, 1.0, 11)) == pytest.approx(1 / 3)
+    assert time_mean_square(np.full(7, 2.0)) == pytest.approx(4.0)
+    assert np.all(np.linalg.eigvalsh(interval_weights(9)) > 0)

@@ -10,11 +10,13 @@ tiedown tension) are linear in the strokes s at every instant,
 differences of the static state, relinearised at every grid time: the dome's weight moves the sensitivity), and
 one quadratic programme over the whole night chooses every stroke at once:
 
-    min  sum_k |W (y_k - y_set)|^2
+    min  (1 / T) integral |W (y(t) - y_set)|^2 dt,   y(t) linear between the grid times
     s.t. |s_k| <= travel, |s_k - s_{k-1}| <= rate step_s (k >= 1; the set-up before the night is free),
          min tension <= tiedown_k <= max force (each corner; a hard floor)
 
-with ``W`` the MPC's own weights (an error of 0.5 mm of focus or 10 arcsec of tilt costs 1: the bound of the
+(the exact time mean of the square of the outputs interpolated linearly between the grid times, as the jacks move
+between them: a run is measured every second, and the grid's points alone would misstate a fast-changing error) with
+``W`` the MPC's own weights (an error of 0.5 mm of focus or 10 arcsec of tilt costs 1: the bound of the
 controller's own objective), or the focus alone or the tilt alone (each metric's own floor, whatever the other
 does). The floor is hard: the bound is of the strokes that keep every corner at or above it at every grid time
 (the MPC's own floor is soft, and raised by its margin: what that costs is the controller's). Where no strokes
@@ -52,15 +54,36 @@ class Bound:
     strokes_m: np.ndarray  #: (times, corners)
     focus_m: np.ndarray  #: focus error less the set point's
     tilt_rad: np.ndarray  #: sqrt(roll^2 + pitch^2)
+    roll_rad: np.ndarray
+    pitch_rad: np.ndarray
     tiedown_per_corner_n: np.ndarray  #: (times, corners): each corner's tension, the sum of its cables
 
     @property
     def focus_rms_m(self) -> float:
-        return float(np.sqrt(np.mean(self.focus_m**2)))
+        """The rms over the night of the focus error interpolated linearly between the grid times."""
+        return float(np.sqrt(time_mean_square(self.focus_m)))
 
     @property
     def tilt_rms_rad(self) -> float:
-        return float(np.sqrt(np.mean(self.tilt_rad**2)))
+        """The rms of the tilt, its roll and pitch interpolated linearly between the grid times."""
+        return float(np.sqrt(time_mean_square(self.roll_rad) + time_mean_square(self.pitch_rad)))
+
+
+def interval_weights(K: int) -> np.ndarray:
+    """T (K, K): for values a_k at K equally spaced times, a^T T a is the time mean of the square of their linear
+    interpolant (per interval (a^2 + a b + b^2) / 3; a single value: itself squared)."""
+    if K == 1:
+        return np.ones((1, 1))
+    T = np.zeros((K, K))
+    for k in range(K - 1):
+        T[k : k + 2, k : k + 2] += np.array([[1 / 3, 1 / 6], [1 / 6, 1 / 3]])
+    return T / (K - 1)
+
+
+def time_mean_square(values: np.ndarray) -> float:
+    """The time mean of the square of ``values`` (equally spaced in time) interpolated linearly between them."""
+    v = np.asarray(values, dtype=float)
+    return float(v @ interval_weights(v.size) @ v)
 
 
 @dataclass(frozen=True)
@@ -142,14 +165,16 @@ def jack_bound(sched: Schedule, jacks: Jacks, objective: str = "mpc", rho: float
     w = np.array(OBJECTIVES[objective], dtype=float)  # per output scale: the QP's units are scales and mm
     mm, kip = 1e-3, 4448.2216
     m = K * n
+    T = interval_weights(K)
+    Gs = [w[:, None] * sched.G[k][:3] * mm for k in range(K)]  # scaled outputs per mm of stroke
+    r0 = [w * (sched.y_ff[k][:3] - np.array([sched.setpoint[0], 0.0, 0.0])) for k in range(K)]
     H = np.zeros((m, m))
     g = np.zeros(m)
     for k in range(K):
         sl = slice(n * k, n * (k + 1))
-        Gk = w[:, None] * sched.G[k][:3] * mm  # scaled outputs per mm of stroke
-        r0 = w * (sched.y_ff[k][:3] - np.array([sched.setpoint[0], 0.0, 0.0]))
-        H[sl, sl] += 2 * Gk.T @ Gk
-        g[sl] += 2 * Gk.T @ r0
+        for j in range(max(k - 1, 0), min(k + 2, K)):  # T is tridiagonal
+            H[sl, n * j : n * (j + 1)] += 2 * T[k, j] * Gs[k].T @ Gs[j]
+            g[sl] += 2 * T[k, j] * Gs[k].T @ r0[j]
     D = np.zeros((m, m))
     for k in range(K):
         D[n * k : n * (k + 1), n * k : n * (k + 1)] = np.eye(n)
@@ -194,8 +219,19 @@ def jack_bound(sched: Schedule, jacks: Jacks, objective: str = "mpc", rho: float
         strokes_m=s,
         focus_m=y[:, 0] - sched.setpoint[0],
         tilt_rad=np.hypot(y[:, 1], y[:, 2]),
+        roll_rad=y[:, 1],
+        pitch_rad=y[:, 2],
         tiedown_per_corner_n=y[:, 3:],
     )
 
 
-__all__ = ["Bound", "OBJECTIVES", "Schedule", "jack_bound", "night_schedule", "schedule"]
+__all__ = [
+    "Bound",
+    "OBJECTIVES",
+    "Schedule",
+    "interval_weights",
+    "jack_bound",
+    "night_schedule",
+    "schedule",
+    "time_mean_square",
+]

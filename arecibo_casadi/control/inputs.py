@@ -230,7 +230,9 @@ class OperationInputs:
 def jack_moves(log: list[dict], travel_m: float) -> dict:
     """What the jacks did over a controlled run, from its decisions (issue 38 item 6: a controller that did nothing
     must say so): the decisions, the moves among them, the strokes commanded (summed over the corners' jacks, m),
-    the largest stroke reached either way (m) and the decisions whose target was held at the travel limit."""
+    the largest stroke reached either way (m), the largest stroke the controller set up before the run (m: the
+    strokes at the first decision; the largest stroke may exceed the run's commanded moves by as much) and the
+    decisions whose target was held at the travel limit."""
     moves = [e for e in log if e.get("moved")]
     strokes = [abs(v) for e in log for k, v in e.items() if k.startswith(("stroke", "target")) and k.endswith("_m")]
     commanded = 0.0
@@ -244,6 +246,10 @@ def jack_moves(log: list[dict], travel_m: float) -> dict:
         "n_moves": len(moves),
         "stroke_commanded_m": commanded,
         "largest_stroke_m": max(strokes, default=0.0),
+        "set_up_stroke_m": max(
+            (abs(v) for k, v in (log[0].items() if log else ()) if k.startswith("stroke") and k.endswith("_m")),
+            default=0.0,
+        ),
         "travel_m": travel_m,
         "decisions_at_travel_limit": at_limit,
     }

@@ -238,14 +238,14 @@ def bound_rows(cfg, duration_s: float) -> pd.DataFrame:
     cases.append(("mpc", f"{FASTER_JACKS:g}x faster", Jacks(rate_m_s=FASTER_JACKS * base.rate_m_s)))
     for objective, speed, jacks in cases:
         b = jack_bound(sched, jacks, objective)
-        tilt = b.tilt_rad / ARCSEC
         rows.append(
             {
                 "objective": objective,
                 "jacks": speed,
-                "objective_value": float(np.mean((b.focus_m / 0.5e-3) ** 2 + (tilt / 10.0) ** 2)),
+                # the MPC's objective as the bound states it: the time mean of its interpolated outputs' square
+                "objective_value": (b.focus_rms_m / 0.5e-3) ** 2 + (b.tilt_rms_rad / ARCSEC / 10.0) ** 2,
                 "focus_rms_mm": 1e3 * b.focus_rms_m,
-                "tilt_rms_arcsec": float(np.sqrt(np.mean(tilt**2))),
+                "tilt_rms_arcsec": b.tilt_rms_rad / ARCSEC,
                 "min_tiedown_kips": float(b.tiedown_per_corner_n.min() / KIP_N),
                 "max_stroke_mm": 1e3 * float(np.max(np.abs(b.strokes_m))),
             }
