@@ -5,9 +5,10 @@
 The operations study's calm night (`arecibo_casadi.studies.operations`: as observed in 2020, tiedowns locked, the
 dome of its fit, the source track and the evening's cooling) under the study's MPC (relinearised every 5 decisions)
 at several horizons, each against the bound of the MPC's own objective (`control.bound`: every stroke of the night
-chosen at once with the whole night known). The horizons' QPs are solved by qpOASES (the operations study's MPC runs
-OSQP; at a horizon of 40 both give the same strokes, docs/results/benchmark_mpc.md compares them at 10): at 160
-decisions OSQP's solves take seconds each. The criterion is issue 36's: the MPC within 20 % of the bound's focus rms.
+chosen at once with the whole night known, its tiedown floor hard). The horizons' QPs are solved by qpOASES, as the
+operations study's are (OSQP gives the same strokes, docs/results/benchmark_mpc.md; at 160 decisions its solves take
+seconds each). Beside the uniform horizons (a knot at every decision), the study's own MPC: 160 decisions ahead on
+15 knots (`control.mpc.NIGHT_KNOTS`), the same look-ahead in a QP a tenth the size. The criterion is issue 36's: the MPC within 20 % of the bound's focus rms.
 A horizon of the whole night (160 decisions of 60 s) knows what the bound knows; what is left then is the MPC's
 receding use of it (only the first move is applied) and its linearisation between relinearisations.
 """
@@ -67,8 +68,16 @@ def compute(horizons: list[int]) -> dict:
     sched = night_schedule(cfg, track, ramp, op.NIGHT_S, op.BOUND_STEP_S)
     replay = Replay(jack_bound(sched, Jacks(), "mpc").strokes_m, op.BOUND_STEP_S)
     rows = []
-    for n in [*horizons, "replay"]:
-        ctl = replay if n == "replay" else Mpc(horizon=n, relinearise_every=op.RELINEARISE_EVERY, solver="qpoases")
+    from arecibo_casadi.control.mpc import NIGHT_KNOTS
+
+    for n in [*horizons, "knots", "replay"]:
+        if n == "replay":
+            ctl = replay
+        elif n == "knots":
+            ctl = Mpc(knots=NIGHT_KNOTS, relinearise_every=op.RELINEARISE_EVERY, solver="qpoases")
+        else:
+            ctl = Mpc(horizon=n, relinearise_every=op.RELINEARISE_EVERY, solver="qpoases")
+        label = {"replay": "the bound's strokes replayed", "knots": f"MPC, {len(NIGHT_KNOTS)} knots (the study's)"}
         clock = time.perf_counter()
         run = simulate(
             cfg,
@@ -82,8 +91,8 @@ def compute(horizons: list[int]) -> dict:
         row, _ = op._night_row(run, setpoint, time.perf_counter() - clock)
         rows.append(
             {
-                "controller": "the bound's strokes replayed" if n == "replay" else f"MPC, horizon {n}",
-                "horizon_min": op.NIGHT_S / 60.0 if n == "replay" else n * ctl.period_s / 60.0,
+                "controller": label.get(n, f"MPC, horizon {n}"),
+                "horizon_min": op.NIGHT_S / 60.0 if n == "replay" else ctl.offsets[-1] * ctl.period_s / 60.0,
                 "objective": row["objective"],
                 "objective_bound": float(b.objective_value),
                 "focus_rms_mm": row["focus_rms_mm"],
@@ -107,6 +116,15 @@ def compute(horizons: list[int]) -> dict:
     }
 
 
+def _floor_words(lowest_kips: float, floor_kips: float) -> str:
+    if lowest_kips >= floor_kips:
+        return "above it"
+    return (
+        f"below it by {floor_kips - lowest_kips:.2g} kips: the bound holds its floor on its static model linear in the "
+        "strokes; the run's dynamics and the linearisation's error take it below"
+    )
+
+
 def present(res: dict, out: Path) -> Path:
     from arecibo_casadi.control.jacks import KIP_N, Jacks
     from arecibo_casadi.report.tables import markdown_table
@@ -114,9 +132,10 @@ def present(res: dict, out: Path) -> Path:
     floor_kips = Jacks().min_tension_n / KIP_N  # a corner's floor, the bound's and the MPC's
     t = res["table"]
     t.to_csv(out / "mpc_horizon.csv", index=False)
-    mpc = t[t.controller != "the bound's strokes replayed"]
+    mpc = t[t.controller.str.startswith("MPC, horizon")]
     first, last = mpc.iloc[0], mpc.iloc[-1]
     replay = t[t.controller == "the bound's strokes replayed"].iloc[0]
+    knots = t[t.controller.str.contains("knots")].iloc[0]
     closed = (first.focus_gap_mm - last.focus_gap_mm) / first.focus_gap_mm if first.focus_gap_mm else np.nan
     lines = [
         "# The MPC's gap to the bound against its horizon (issue 36 item 2)",
@@ -132,6 +151,11 @@ def present(res: dict, out: Path) -> Path:
         f"{int((mpc.within_20pct_of_the_bound == 'yes').sum())} of {len(mpc)} horizons. The median QP solve at the "
         f"longest horizon: {last.median_solve_cpu_ms:.3g} ms (CPU, qpOASES).",
         "",
+        f"The study's MPC, {knots.horizon_min:g} min ahead on knots: {knots.focus_rms_mm:.3g} mm of focus rms "
+        f"against the longest uniform horizon's {last.focus_rms_mm:.3g} mm and the bound's "
+        f"{knots.focus_bound_mm:.3g} mm (within {100 * TOLERANCE:g} %: {knots.within_20pct_of_the_bound}), its median "
+        f"QP solve {knots.median_solve_cpu_ms:.3g} ms against {last.median_solve_cpu_ms:.3g} ms.",
+        "",
         "The bound's own strokes replayed in the run (the dynamic model, sampled every second, as every controller "
         f"is measured) give a focus rms of {replay.focus_rms_mm:.3g} mm against the {replay.focus_bound_mm:.3g} mm "
         "the bound states on its static model linear in the strokes: "
@@ -144,7 +168,7 @@ def present(res: dict, out: Path) -> Path:
         )
         + f" (the bound's statement against its replay: {replay.focus_rms_mm - replay.focus_bound_mm:+.3g} mm). "
         f"The replay's lowest corner is {replay.min_tiedown_kips:.3g} kips against the floor of "
-        f"{floor_kips:g} ({'below it: the bound is not held to its floor, which is soft' if replay.min_tiedown_kips < floor_kips else 'above it'}); "
+        f"{floor_kips:g} ({_floor_words(replay.min_tiedown_kips, floor_kips)}); "
         f"the MPC's at the longest horizon {last.min_tiedown_kips:.3g} kips.",
         "",
         f"Wall time {res['wall_s']:.0f} s.",

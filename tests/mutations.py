@@ -342,6 +342,27 @@ MUTATIONS = [
         "loads = list(self._loads)",
         ("tests/test_estimator.py",),
     ),
+    (
+        "the MPC's set-up believes every later move free",
+        "arecibo_casadi/control/mpc.py",
+        "            step[:n] = 2 * inputs.jacks.travel_m",
+        "            step[:] = 2 * inputs.jacks.travel_m",
+        ("tests/test_control.py",),
+    ),
+    (
+        "the spectral in-plane error the along-x distance only",
+        "arecibo_casadi/spectral.py",
+        '"error_in_fp_m": np.hypot(cm[0] - reference.cm_position_m[0], cm[1] - reference.cm_position_m[1]),',
+        '"error_in_fp_m": np.abs(cm[0] - reference.cm_position_m[0]),',
+        ("tests/test_spectral.py",),
+    ),
+    (
+        "the bound's tiedown floor a kip soft",
+        "arecibo_casadi/control/bound.py",
+        "    lba = np.concatenate([lba_moves, floor])",
+        "    lba = np.concatenate([lba_moves, floor - 1.0])",
+        ("tests/test_control.py",),
+    ),
 ]
 
 
