@@ -39,6 +39,59 @@ HEADLINE = (
 )
 
 
+def windowed_magnitude_rms(res, output_step_s: float, records: int = 16, windows: int = 4, seed: int = 0) -> dict:
+    """The magnitudes' rms as a run defines it (eq. 6.9: about the run's own mean over its duration): the same joint
+    Gaussian synthesis of the raw rows as :meth:`~arecibo_casadi.spectral.SpectralResponse.metrics` (its records,
+    windows and seed), each window's variance about its own mean, the square root of their mean. A restatement of
+    that method's synthesis (it reports the rms about the stationary mean): a change there must be carried here."""
+    import math
+
+    from arecibo_casadi.equilibrium import solve_equilibrium
+    from arecibo_casadi.model.assemble import structure_of
+    from arecibo_casadi.spectral import (
+        MAGNITUDE_METRICS,
+        _linear_metrics,
+        _magnitudes,
+        _row_slices,
+        metric_linearisation,
+        transfer,
+    )
+
+    cfg = res.config
+    state, w, p, V = res.linear_point
+    y0, C, D = (np.asarray(m) for m in metric_linearisation(structure_of(cfg))(state, w, p))
+    y0 = y0.ravel()
+    lam, _, right, _ = res.modal_form
+    left, Dg = C @ V, D @ res.wind.axes().T
+    reference = solve_equilibrium(cfg)
+    _, L, c, util = _linear_metrics(cfg, reference, y0.size)
+    per = int(round(res.duration_s / output_step_s))
+    n = windows * per
+    k = np.arange(n // 2 + 1)
+    f = res.frequencies_hz
+    edges = np.clip((k[:, None] + np.array([-0.5, 0.5])[None, :]) / (n * output_step_s), 0.0, None)
+    var = np.empty((3, k.size))
+    for j in range(3):
+        spectrum = res.gust_spectra[j]
+        cumulative = np.concatenate([[0.0], np.cumsum(0.5 * (spectrum[1:] + spectrum[:-1]) * np.diff(f))])
+        var[j] = np.diff(np.interp(edges, f, cumulative, left=0.0, right=cumulative[-1]), axis=1)[:, 0]
+    var[:, 0] = 0.0
+    live = np.flatnonzero(var.max(axis=0) > 0)
+    H = transfer(lam, left, right, Dg, k[live] / (n * output_step_s))
+    amplitude = np.sqrt(2.0 * var[:, live]) * (n / 2.0)
+    rng = np.random.default_rng(seed)
+    rows = _row_slices(cfg)
+    variances = {m: [] for m in MAGNITUDE_METRICS}
+    for _ in range(records):
+        phases = np.exp(2j * math.pi * rng.random((3, live.size)))
+        lines = np.zeros((y0.size, k.size), dtype=complex)
+        lines[:, live] = np.einsum("fyk,kf->yf", H, amplitude * phases)
+        raw = y0[:, None] + np.fft.irfft(lines, n=n, axis=1)
+        for m, series in _magnitudes(raw, rows, reference, L[util] @ raw + c[util][:, None]).items():
+            variances[m].extend(series.reshape(windows, per).var(axis=1))
+    return {m: float(np.sqrt(np.mean(v))) for m, v in variances.items()}
+
+
 def compute(seeds_csv: Path) -> dict:
     from arecibo_casadi.config.presets import get_preset
     from arecibo_casadi.model.wind import SteadyWind, Turbulence
@@ -59,6 +112,7 @@ def compute(seeds_csv: Path) -> dict:
             duration_s=duration,
         )
         table = res.metrics(step)
+        windowed = windowed_magnitude_rms(res, step)
         for metric, spec in table.iterrows():
             if f"{metric}_rms" not in grp:
                 continue
@@ -80,6 +134,11 @@ def compute(seeds_csv: Path) -> dict:
                     "mc_rms_lo": lo,
                     "mc_rms_hi": hi,
                     "rms_verdict": _verdict(float(spec.rms), mc_rms, lo, hi, RMS_TOLERANCE),
+                    # a magnitude's rms about each window's own mean, as a run's (the candidate tested)
+                    "spectral_rms_windowed": windowed.get(metric, np.nan),
+                    "rms_verdict_windowed": _verdict(windowed[metric], mc_rms, lo, hi, RMS_TOLERANCE)
+                    if metric in windowed
+                    else "",
                     "spectral_max_excursion": spec_exc,
                     "mc_max_excursion": mc_exc,
                     "max_verdict": _verdict(spec_exc, mc_exc, mc_exc - m_half, mc_exc + m_half, MAX_TOLERANCE),
@@ -93,6 +152,11 @@ def _counts(t: pd.DataFrame, column: str) -> str:
     return ", ".join(f"{k} {int(c.get(k, 0))}" for k in ("agrees", "differs", "undecided"))
 
 
+def _spread(mag: pd.DataFrame) -> str:
+    drop = 1.0 - mag.spectral_rms_windowed / mag.spectral_rms
+    return f"{100 * drop.min():.1f} to {100 * drop.max():.1f} %"
+
+
 def present(res: dict, out: Path) -> Path:
     from arecibo_casadi.report.tables import markdown_table
     from arecibo_casadi.studies.monte_carlo import MAX_TOLERANCE, RMS_TOLERANCE
@@ -100,6 +164,7 @@ def present(res: dict, out: Path) -> Path:
     t = res["table"]
     t.to_csv(out / "metric_statistics.csv", index=False)
     head = t[t.metric.isin(HEADLINE)]
+    mag = t[t.treatment.str.startswith("magnitude")]
     lines = [
         "# Every metric of a run: spectral against the Monte Carlo's seeds (issue 37 item 6 in part)",
         "",
@@ -125,10 +190,12 @@ def present(res: dict, out: Path) -> Path:
         ),
         "",
         "With 10 seeds most pairs stay undecided (the seeds' interval is wider than the tolerance); a 'differs' has no "
-        "tested cause here. One candidate, not tested: the spectral table's rms of a magnitude is about its "
-        "stationary mean (pooled over its synthesised records), a run's about its own mean over the run (eq. 6.9); "
-        "a magnitude's envelope varies over times comparable to the run (issue 37), so a run's rms of it is the "
-        "lower. The thesis's and the feed's metrics:",
+        "tested cause here but one: the spectral table's rms of a magnitude is about its stationary mean (pooled over "
+        "its synthesised records), a run's about its own mean over the run (eq. 6.9), and a magnitude's envelope "
+        "varies over times comparable to the run (issue 37). The same synthesis taken window by window about each "
+        "window's mean (`spectral_rms_windowed`, as a run defines its rms) lowers the magnitudes' rms by "
+        f"{_spread(mag)}; the magnitudes' rms verdicts become: {_counts(mag, 'rms_verdict_windowed')} (against "
+        f"{_counts(mag, 'rms_verdict')}). The thesis's and the feed's metrics:",
         "",
         markdown_table(head, ".4g"),
         "",
