@@ -184,16 +184,23 @@ def test_a_controlled_run_counts_its_moves_and_says_when_the_jacks_never_moved(c
     assert jack_moves(log, 0.3048)["decisions_at_travel_limit"] == 1
 
 
-def test_the_bound_with_unlimited_jacks_reaches_the_static_optimum_at_every_instant():
-    """Issue 36: with no limit on the jacks' rate and travel the bound holds the focus exactly at every grid time
-    (three corners, one focus: a static optimum of zero), and no controller beats the bound of its own objective
-    (the limited bound above the unlimited one, the focus alone below the MPC's objective's focus)."""
-    from arecibo_casadi.control.bound import jack_bound, night_schedule
-    from arecibo_casadi.control.track import source_track
+@pytest.fixture(scope="module")
+def short_night():
+    """The operations study's night for 300 s (its scenario with a 40 t dome): the bound's schedule."""
+    from arecibo_casadi.control.bound import night_schedule
     from arecibo_casadi.studies.operations import COOLING_K, DECLINATION_DEG, scenario
 
     cfg = scenario(40e3)
-    sched = night_schedule(cfg, source_track(DECLINATION_DEG, 300.0), TemperatureRamp(COOLING_K, 0, 300.0), 300.0, 60.0)
+    return night_schedule(cfg, source_track(DECLINATION_DEG, 300.0), TemperatureRamp(COOLING_K, 0, 300.0), 300.0, 60.0)
+
+
+def test_the_bound_with_unlimited_jacks_reaches_the_static_optimum_at_every_instant(short_night):
+    """Issue 36: with no limit on the jacks' rate and travel the bound holds the focus exactly at every grid time
+    (three corners, one focus: a static optimum of zero), and no controller beats the bound of its own objective
+    (the limited bound above the unlimited one, the focus alone below the MPC's objective's focus)."""
+    from arecibo_casadi.control.bound import jack_bound
+
+    sched = short_night
     free = jack_bound(sched, Jacks(rate_m_s=1.0, travel_m=10.0), "focus")
     assert np.max(np.abs(free.focus_m)) < 1e-9
     limited = jack_bound(sched, Jacks(), "focus")
@@ -282,16 +289,6 @@ def test_the_relinearised_mpc_recomputes_its_sensitivity_at_the_pose_it_decides_
     assert np.max(np.abs(G_run[:3] - start[:3])) > 0.01 * np.max(np.abs(start[:3]))
     with pytest.raises(ConfigError, match="relinearise_every"):
         Mpc(relinearise_every=-1)
-
-
-@pytest.fixture(scope="module")
-def short_night():
-    """The operations study's night for 300 s (its scenario with a 40 t dome): the bound's schedule."""
-    from arecibo_casadi.control.bound import night_schedule
-    from arecibo_casadi.studies.operations import COOLING_K, DECLINATION_DEG, scenario
-
-    cfg = scenario(40e3)
-    return night_schedule(cfg, source_track(DECLINATION_DEG, 300.0), TemperatureRamp(COOLING_K, 0, 300.0), 300.0, 60.0)
 
 
 def test_the_bounds_tiedown_floor_is_hard(short_night):
