@@ -148,6 +148,9 @@ def _run(args) -> int:
                 if r == args.rounds - 1:
                     moves[label].append(np.asarray(target, dtype=float))
     reference = np.array(moves[SOLVERS[0][0]])
+    # the QPs' sizes, read from the controllers (strokes and slacks)
+    sizes = {label: c._H.shape[0] for label, c in controllers.items()}
+    study_knots = controllers[SOLVERS[0][0]].horizon
     rows = []
     for label in controllers:
         q, w = _quantiles(qp[label]), _quantiles(whole[label])
@@ -206,8 +209,9 @@ def _run(args) -> int:
             "The anchors of the field, as issue 36 states them and not measured here: OSQP solves a QP of this size "
             "in 0.5-1 ms in production MPC code (osqp.org; Stellato et al., Math. Prog. Comp. 2020); acados' SQP-RTI "
             "takes about 3 ms per iteration on nonlinear MPC (Verschueren et al., Math. Prog. Comp. 2022). The "
-            "decision here is the linear MPC of `arecibo_casadi/control/mpc.py` (3 strokes on 15 knots with "
-            "soft tiedown floors: 90 variables; 10 decisions ahead: 60); its preview of the schedule "
+            f"decision here is the linear MPC of `arecibo_casadi/control/mpc.py` (3 strokes on {study_knots} knots "
+            f"with a soft tiedown floor, one slack per corner: {sizes[SOLVERS[0][0]]} variables; 10 decisions ahead: "
+            f"{sizes[SOLVERS[-1][0]]}); its preview of the schedule "
             "(quasi-static states along the track) is computed once per time and cached, outside these times.",
             "",
         ]

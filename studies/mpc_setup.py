@@ -7,8 +7,8 @@ tiedowns locked, the dome of the study's fit, the source track, the evening's co
 run in closed loop on the bound's own model: the still-air static outputs linear in the strokes at every grid time,
 y_k = y_ff(t_k) + G_k s_k, so that nothing but the controller differs from the bound (no dynamics, no
 linearisation error, every instant's own sensitivity). At each decision one QP of the MPC's form
-(:mod:`arecibo_casadi.control.mpc`: its weights, its move penalty, its soft floor at 5 kips plus its margin, each
-knot weighted by the decisions it stands for) is solved and its first move applied. Two readings of the set-up
+(:mod:`arecibo_casadi.control.mpc`: its weights, its move penalty, its soft floor at 5 kips plus its margin with
+one slack per corner, each knot weighted by the decisions it stands for) is solved and its first move applied. Two readings of the set-up
 before the night (the strokes the jacks are set to at t = 0), each with two look-aheads (10 decisions; the night on
 the 15 knots of ``control.mpc.NIGHT_KNOTS``):
 
@@ -63,10 +63,11 @@ def _plan(sched, k0: int, s0: np.ndarray, offsets, setup: str | None, mpc, jacks
     rho = mpc.rho / mpc.stroke_scale_m**2
     H += rho * D.T @ D
     g[:n] -= 2 * rho * s0
-    slack = mpc.slack_weight * np.diag(np.repeat(span, n))
-    H = 2 * np.block([[H, np.zeros((m, m))], [np.zeros((m, m)), slack]])
-    g = np.concatenate([g, np.zeros(m)])
-    A = np.vstack([np.hstack([D, np.zeros((m, m))]), np.hstack([tens, np.eye(m)])])
+    # one slack per corner, its largest shortfall over the horizon costed over the horizon's decisions (the MPC's)
+    slack = mpc.slack_weight * float(offsets[-1]) * np.eye(n)
+    H = 2 * np.block([[H, np.zeros((m, n))], [np.zeros((n, m)), slack]])
+    g = np.concatenate([g, np.zeros(n)])
+    A = np.vstack([np.hstack([D, np.zeros((m, n))]), np.hstack([tens, np.kron(np.ones((N, 1)), np.eye(n))])])
     step = np.repeat(span, n) * jacks.rate_m_s * mpc.period_s
     if setup == SETUPS[0]:
         step[:] = 2 * jacks.travel_m
@@ -79,8 +80,8 @@ def _plan(sched, k0: int, s0: np.ndarray, offsets, setup: str | None, mpc, jacks
     inf = np.full(m, np.inf)
     lba = np.concatenate([lower, np.full(m, floor) - ff])
     uba = np.concatenate([upper, inf])
-    lbx = np.concatenate([np.full(m, -jacks.travel_m), np.zeros(m)])
-    ubx = np.concatenate([np.full(m, jacks.travel_m), inf])
+    lbx = np.concatenate([np.full(m, -jacks.travel_m), np.zeros(n)])
+    ubx = np.concatenate([np.full(m, jacks.travel_m), np.full(n, np.inf)])
     opts = {"osqp": {"verbose": False, "eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 100000, "polish": True}}
     qp = ca.conic("mpc_setup", "osqp", {"h": ca.DM(H).sparsity(), "a": ca.DM(A).sparsity()}, opts)
     x = np.asarray(qp(h=H, g=g, a=A, lba=lba, uba=uba, lbx=lbx, ubx=ubx)["x"]).ravel()

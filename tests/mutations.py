@@ -363,6 +363,13 @@ MUTATIONS = [
         "    lba = np.concatenate([lba_moves, floor - 1.0])",
         ("tests/test_control.py",),
     ),
+    (
+        "the MPC's corner slack on its first knot only",
+        "arecibo_casadi/control/mpc.py",
+        "kip * np.kron(np.ones((N, 1)), np.eye(n))",
+        "kip * np.kron(np.eye(N, 1), np.eye(n)) + 1e3 * kip * np.kron(np.ones((N, 1)) - np.eye(N, 1), np.eye(n))",
+        ("tests/test_control.py",),
+    ),
 ]
 
 

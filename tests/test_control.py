@@ -264,6 +264,35 @@ def test_the_mpc_floor_is_a_corners_tension():
     assert probe.last_slack_kips < 0.5, probe.last_slack_kips
 
 
+def test_the_mpc_slack_is_each_corners_largest_shortfall_over_its_plan():
+    """The soft floor's one slack per corner (docs/model.md N49) is the corner's largest predicted shortfall below
+    the floor over the knots of its plan: with every corner read at 2 kips (the floor 5 plus the margin cannot be
+    reached within the jacks' rate) each corner's slack equals max_k (floor - tiedown_k) of the plan's own
+    prediction, y_k = y + ff_k - ff_0 + G (s_k - s_0)."""
+    from arecibo_casadi.control.jacks import output_vector
+    from arecibo_casadi.control.mpc import Mpc
+
+    class Probe(Mpc):
+        def prepare(self, inputs, config, q0, setpoint_p, step_m=0.005):
+            self.kept = inputs
+            return super().prepare(inputs, config, q0, setpoint_p, step_m)
+
+    probe = Probe(horizon=4)
+    cfg = LOCKED.replace(**DOME)
+    simulate(cfg, duration_s=60.0, controller=probe, **RUN)
+    inputs, n = probe.kept, probe.kept.n_corners
+    here = dict(zip(("focus_m", "roll_rad", "pitch_rad"), probe.preview(0.0)[:3], strict=True))
+    here["tiedown_n"] = np.full(n, 2 * KIP_N)
+    s0 = np.zeros(n)
+    probe._last = None
+    probe.decide(60.0, here, s0, inputs)
+    predicted = output_vector(here) + probe._preview_knots(60.0) + (probe.G @ (probe.last_plan - s0).T).T
+    floor = Jacks().min_tension_n + probe.tension_margin_n
+    shortfall = np.max(floor - predicted[:, 3:], axis=0) / KIP_N
+    assert np.all(shortfall > 1.0), shortfall
+    np.testing.assert_allclose(probe.last_slacks_kips, shortfall, rtol=1e-6)
+
+
 def test_the_relinearised_mpc_recomputes_its_sensitivity_at_the_pose_it_decides_at():
     """Issue 36 item 2: relinearised at the start's pose G is the one of prepare; along a track that moves the
     dome the relinearised G is the central difference at the new pose (checked by a second step size), and it

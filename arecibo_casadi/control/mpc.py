@@ -15,9 +15,9 @@ preview) and ``G`` the static outputs' sensitivity to the strokes (central diffe
 measured y closes the loop on everything the model does not know (wind, its own linearisation). Each sample
 solves the quadratic programme
 
-    min sum_k dj_k [|W (y_k - y_set)|^2 + mu |sigma_k / kip|^2] + rho |(s_k - s_{k-1}) / ds|^2
+    min sum_k dj_k |W (y_k - y_set)|^2 + mu j_N |sigma / kip|^2 + rho sum_k |(s_k - s_{k-1}) / ds|^2
     s.t. |s_k| <= travel, |s_k - s_{k-1}| <= rate Ts dj_k, tiedown_k <= max force,
-         tiedown_k + sigma_k >= min tension, sigma_k >= 0
+         tiedown_k + sigma >= min tension, sigma >= 0
 
 over the horizon's knots j_k decisions ahead (``knots``; by default every decision, j_k = k, k = 1..``horizon``),
 dj_k = j_k - j_{k-1} the decisions a knot stands for (a rectangle rule of the night's objective). Sparse knots far
@@ -26,9 +26,12 @@ they must be an hour on decides where they go now (docs/model.md N47).
 
 with CasADi's ``conic`` interface (OSQP; qpOASES by ``solver``), built once: only its linear term and bounds change
 between samples, each solve warm-started from the last one's solution (shifted by a sample) and multipliers.
-The tiedowns' floor is soft (the slacks sigma): where no stroke within the limits keeps a tiedown above it (the
-dome's weight in front of it can take more than the jacks give), the controller keeps it as high as it can
-instead of giving up; the slack it needed is logged. The first move is applied; the next sample solves again
+The tiedowns' floor is soft (the slacks sigma, one per corner: its largest shortfall over the horizon, costed as if
+it lasted the horizon's j_N decisions): where no stroke within the limits keeps a tiedown above it (the dome's
+weight in front of it can take more than the jacks give), the controller keeps it as high as it can instead of
+giving up; the slack it needed is logged. One slack per corner rather than one per knot and corner keeps the QP at
+3 (N + 1) variables (48 on the night's knots, not 90): half the solve time, measured by benchmarks/bench_mpc.py
+(docs/model.md N49). The first move is applied; the next sample solves again
 (receding horizon).
 """
 
@@ -73,7 +76,8 @@ class Mpc:
     rho: float = 1e-3
     #: kept above a corner's 5 kips (N): the prediction is linear, the margin covers its error
     tension_margin_n: float = 2.0 * 4448.2216
-    #: the weight of a kip of tiedown tension below the floor (against an output error of one scale)
+    #: the weight of a kip of a corner's largest shortfall below the floor over the horizon, per decision of the
+    #: horizon (against an output error of one scale for one decision)
     slack_weight: float = 1.0e4
     solver: str = "osqp"
     #: the sensitivity G recomputed at the decision's own pose every this many decisions (0: once, at the start);
@@ -87,6 +91,8 @@ class Mpc:
     setpoint: dict = field(default_factory=dict)
     G: np.ndarray | None = None
     _preview: dict = field(default_factory=dict, repr=False)
+    _preview_stack: dict = field(default_factory=dict, repr=False)
+    _fixed: dict | None = field(default=None, repr=False)
     _qp: object | None = field(default=None, repr=False)
     #: the last decision's solution and multipliers, the next one's warm start
     _last: tuple | None = field(default=None, repr=False)
@@ -133,6 +139,9 @@ class Mpc:
         self._step_m = step_m
         seen, _ = quasi_static_outputs(config, inputs.system, setpoint_p, q0)
         self.setpoint = seen
+        self._ys3 = output_vector(seen)[:3]
+        # a controller prepared again is for another run: nothing of the last one's schedule is kept
+        self._preview, self._preview_stack, self._fixed, self._last = {}, {}, None, None
         n = inputs.n_corners
         self.G = self._sensitivity(inputs.parameters_at(0.0, np.zeros(n)))
         self.n_relinearised = 0
@@ -197,20 +206,24 @@ class Mpc:
             if k:
                 D[sl, slice(n * (k - 1), n * k)] = -np.eye(n)
         H += self.rho / self.stroke_scale_m**2 * D.T @ D
-        m = n * N  # the slacks of the tiedowns' floor, in kips
-        slack = self.slack_weight * np.diag(np.repeat(span, n))
-        H = 2 * np.block([[H, np.zeros((m, m))], [np.zeros((m, m)), slack]])
-        # rows: the moves (n N), the tiedown tensions' ceiling (n N), their floor with its slack (n N)
+        m = n * N
+        # the slacks of the tiedowns' floor, one per corner in kips, each costed over the horizon's decisions
+        slack = self.slack_weight * self.offsets[-1] * np.eye(n)
+        H = 2 * np.block([[H, np.zeros((m, n))], [np.zeros((n, m)), slack]])
+        # rows: the moves (n N), the tiedown tensions' ceiling (n N), their floor with its corner's slack (n N)
         kip = 4448.2216
         tensions = np.kron(np.eye(N), Gd)
         A = np.vstack(
             [
-                np.hstack([D, np.zeros((m, m))]),
-                np.hstack([tensions, np.zeros((m, m))]),
-                np.hstack([tensions, kip * np.eye(m)]),
+                np.hstack([D, np.zeros((m, n))]),
+                np.hstack([tensions, np.zeros((m, n))]),
+                np.hstack([tensions, kip * np.kron(np.ones((N, 1)), np.eye(n))]),
             ]
         )
         self._H, self._A, self._D, self._WG, self._w = H, A, D, WG, w
+        # kept as CasADi matrices: a dense numpy matrix handed to the solver is converted on every call, which cost
+        # more than the solve itself (benchmarks/bench_mpc.py; docs/model.md N49)
+        self._H_dm, self._A_dm = ca.DM(H), ca.DM(A)
 
     def preview(self, t: float) -> np.ndarray:
         """The static outputs along the schedule at ``t`` with the strokes at zero (cached per time)."""
@@ -225,6 +238,35 @@ class Mpc:
             self._preview[key] = output_vector(seen)
         return self._preview[key]
 
+    def _preview_knots(self, t: float) -> np.ndarray:
+        """ff_k - ff_0 at the horizon's knots from ``t`` (N, outputs), cached per decision time."""
+        key = round(t, 6)
+        stack = self._preview_stack.get(key)
+        if stack is None:
+            base = self.preview(t)
+            stack = np.array([self.preview(t + self.period_s * j) - base for j in self.offsets])
+            self._preview_stack[key] = stack
+        return stack
+
+    def _constants(self, inputs) -> dict:
+        """What every decision's bounds share (the jacks' limits over the knots), computed once per inputs."""
+        if self._fixed is None or self._fixed["inputs"] is not inputs:
+            n, N, jacks = inputs.n_corners, self.horizon, inputs.jacks
+            m = n * N
+            self._fixed = {
+                "inputs": inputs,
+                "step": np.repeat(self.spans, n) * jacks.rate_m_s * self.period_s,
+                # the floor is a corner's (the sum of its cables, as the record reads its 5 kips), the ceiling per jack
+                "lo": np.tile(np.full(n, jacks.min_tension_n + self.tension_margin_n), N),
+                "hi": np.tile(jacks.max_force_n * self.counts, N),
+                "inf": np.full(m, np.inf),
+                "lbx": ca.DM(np.concatenate([np.full(m, -jacks.travel_m), np.zeros(n)])),
+                "ubx": ca.DM(np.concatenate([np.full(m, jacks.travel_m), np.full(n, np.inf)])),
+                "span2": 2 * self.spans[:, None],
+                "rho2": 2 * self.rho / self.stroke_scale_m**2,
+            }
+        return self._fixed
+
     def initial_strokes(self, inputs) -> np.ndarray:
         """The strokes the jacks are set to before the run (the night's set-up): the QP at the start's static
         state with the moves bounded by the travel only."""
@@ -237,52 +279,45 @@ class Mpc:
         """The next target strokes (m per corner); ``set_up``: the moves bounded by the travel only."""
         import time
 
-        n, N, Ts = inputs.n_corners, self.horizon, self.period_s
+        n, N = inputs.n_corners, self.horizon
         if self.relinearise_every and not set_up:
             self._decisions += 1
             if self._decisions % self.relinearise_every == 0:
                 self.relinearise(t, strokes)
-        y0 = output_vector(seen)
-        base = self.preview(t)
-        ys = output_vector(self.setpoint)
+        fixed = self._constants(inputs)
+        m = n * N
         # y_k = c_k + G (s_k - s_0),  c_k = y0 + ff_k - ff_0
-        span = self.spans
-        c = np.array([y0 + self.preview(t + Ts * j) - base for j in self.offsets])
-        g = np.zeros(2 * n * N)
-        for k in range(N):
-            r = self._w * (c[k, :3] - self.G[:3] @ strokes - ys[:3])  # weighted residual at s_k = 0
-            g[n * k : n * (k + 1)] = 2 * span[k] * self._WG.T @ r
+        c = output_vector(seen) + self._preview_knots(t)
+        y_at_zero = c - self.G @ strokes  # each knot's outputs with every stroke at zero
+        r = self._w * (y_at_zero[:, :3] - self._ys3)  # weighted residuals at s_k = 0
+        g = np.zeros(m + n)
+        g[:m] = (fixed["span2"] * (r @ self._WG)).ravel()
         # the first move's difference term couples to s_0: rho |s_1 - s_0|^2 adds -2 rho s_0 to g_1
-        g[:n] -= 2 * self.rho / self.stroke_scale_m**2 * strokes
-        step = np.repeat(span, n) * inputs.jacks.rate_m_s * Ts
+        g[:n] -= fixed["rho2"] * strokes
+        step = fixed["step"]
         if set_up:
             # the set-up before the run is free (the first move); every later move has the jacks' rate: a set-up
             # that believed every move free would choose for the first knot alone
+            step = step.copy()
             step[:n] = 2 * inputs.jacks.travel_m
         lba_moves = -step
         uba_moves = step.copy()
         lba_moves[:n] += strokes
         uba_moves[:n] += strokes
-        # the floor is a corner's (the sum of its cables, as the record reads its 5 kips), the ceiling per jack
-        lo = np.full(n, inputs.jacks.min_tension_n + self.tension_margin_n)
-        hi = inputs.jacks.max_force_n * self.counts
-        td = np.concatenate([c[k, 3:] - self.G[3:] @ strokes for k in range(N)])
-        inf = np.full(n * N, np.inf)
-        lba = np.concatenate([lba_moves, -inf, np.tile(lo, N) - td])
-        uba = np.concatenate([uba_moves, np.tile(hi, N) - td, inf])
-        travel = inputs.jacks.travel_m
-        lbx = np.concatenate([np.full(n * N, -travel), np.zeros(n * N)])
-        ubx = np.concatenate([np.full(n * N, travel), inf])
+        td = y_at_zero[:, 3:].ravel()
+        lba = np.concatenate([lba_moves, -fixed["inf"], fixed["lo"] - td])
+        uba = np.concatenate([uba_moves, fixed["hi"] - td, fixed["inf"]])
+        lbx, ubx = fixed["lbx"], fixed["ubx"]
         # warm start: the last solution shifted by one sample (its tail repeated), and its multipliers
         warm = {}
         if self._last is not None and not set_up:
             x_prev, lam_a, lam_x = self._last
-            s_prev, slack_prev = x_prev[: n * N], x_prev[n * N :]
+            s_prev, slack_prev = x_prev[:m], x_prev[m:]
             # (with uneven knots the shift is a knot, not a decision: a warm start, not a prediction)
             shift = np.concatenate([s_prev[n:], s_prev[-n:]])
             warm = {"x0": np.concatenate([shift, slack_prev]), "lam_a0": lam_a, "lam_x0": lam_x}
         clock, cpu = time.perf_counter(), time.process_time()
-        sol = self._qp(h=self._H, g=g, a=self._A, lba=lba, uba=uba, lbx=lbx, ubx=ubx, **warm)
+        sol = self._qp(h=self._H_dm, g=g, a=self._A_dm, lba=lba, uba=uba, lbx=lbx, ubx=ubx, **warm)
         self.last_solve_s = time.perf_counter() - clock
         # the process's CPU time: what the solve costs, less of what the other processes on the machine cost it
         self.last_solve_cpu_s = time.process_time() - cpu
@@ -297,7 +332,9 @@ class Mpc:
             raise IntegrationError(
                 "the jacks' MPC failed", time_reached_s=t, detail=str(stats.get("return_status", stats))
             )
-        self.last_slack_kips = float(np.max(x[n * N :]))
+        #: each corner's slack, kips: its largest shortfall below the floor over the plan
+        self.last_slacks_kips = x[n * N :].copy()
+        self.last_slack_kips = float(np.max(self.last_slacks_kips))
         #: the strokes the decision plans at each knot (knots, corners), m: its first row is the decision
         self.last_plan = x[: n * N].reshape(N, n)
         if not set_up:
