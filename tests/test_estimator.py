@@ -48,33 +48,60 @@ def test_kalman_update_is_the_textbook_scalar_one():
     assert P[0, 0] == pytest.approx(0.8)
 
 
-def test_the_filters_covariance_is_its_error_on_a_long_linear_run(observed):
+def _linear_run(est, extra_distomat_m=0.0, extra_load_n=0.0, steps=6000):
     """The truth a random walk along the filter's own disturbance directions (the model's change known, zero here),
-    read by the sensors with their errors: over a long run the empirical variance of the filter's error in focus,
-    roll, pitch and each corner's height is the variance the filter states (its P), within sampling error."""
-    _, est = observed
+    read by the sensors with their errors, and with errors beyond the sensors' figures (``extra_distomat_m`` on each
+    distomat reading, ``extra_load_n`` on each period's load-cell mean: a vibrating platform's, one sigma): the
+    empirical mean square of the filter's error over its stated variance, in focus, roll, pitch and each corner's
+    height."""
     rng = np.random.default_rng(1)
     n, dt = est._n, 60.0
     walk = np.array([est.temperature_walk_k] + [est.length_walk_m] * n) ** 2 / 3600.0
     truth = np.zeros(len(est.v))
     est.v = truth.copy()
     est.P = np.zeros_like(est.P)
+    est._innovations = {"load": [], "distomat": []}
+    est.extra_variance = {"load": 0.0, "distomat": 0.0}
+    distomat_sigma = math.hypot(est.sensors.distomat_sigma_m, extra_distomat_m)
     errors, variances = [], []
-    for k in range(6000):
+    for k in range(steps):
         truth = truth + est.Gamma @ (np.sqrt(walk * dt) * rng.standard_normal(n + 1))
         loads = truth[3 : 3 + n] + est.sensors.load_cell_sigma_n * rng.standard_normal((60, n))
+        loads = loads + extra_load_n * rng.standard_normal(n)
         distomat = None
         if k % 2 == 0:
-            distomat = truth[5 + n : 5 + 2 * n] + est.sensors.distomat_sigma_m * rng.standard_normal(n)
+            distomat = truth[5 + n : 5 + 2 * n] + distomat_sigma * rng.standard_normal(n)
         est.predict(np.zeros_like(truth), dt)
         est.update(list(loads), distomat)
         if k >= 200:
             errors.append(est.v - truth)
             variances.append(np.diag(est.P).copy())
     errors, variances = np.array(errors), np.array(variances)
-    for i in [0, 1, 2] + list(range(5 + n, 5 + 2 * n)):
-        ratio = np.mean(errors[:, i] ** 2) / np.mean(variances[:, i])
-        assert ratio == pytest.approx(1.0, abs=0.12), (i, ratio)
+    return {i: np.mean(errors[:, i] ** 2) / np.mean(variances[:, i]) for i in [0, 1, 2, *range(5 + n, 5 + 2 * n)]}
+
+
+def test_the_filters_covariance_is_its_error_on_a_long_linear_run(observed):
+    """Over a long linear run with the sensors' own errors the empirical variance of the filter's error is the
+    variance the filter states (its P), within sampling error, with its covariance matching on (it adds nothing
+    where the innovations are what the sensors' figures make them) and off."""
+    _, est = observed
+    for window in (est.adapt_window, 0):
+        est.adapt_window = window
+        for i, ratio in _linear_run(est).items():
+            assert ratio == pytest.approx(1.0, abs=0.12), (window, i, ratio)
+    est.adapt_window = Estimator().adapt_window
+
+
+def test_covariance_matching_keeps_the_filter_honest_on_a_vibrating_platform(observed):
+    """Readings with errors beyond the sensors' figures (3 mm on each distomat reading, 2 kN on each load-cell mean:
+    the order of a platform vibrating in 10 m/s wind): matched to its innovations the filter's stated variance is
+    its error's within 20 %; on the sensors' figures alone it states tens to hundreds of times too little."""
+    _, est = observed
+    for i, ratio in _linear_run(est, 3e-3, 2000.0).items():
+        assert ratio == pytest.approx(1.0, abs=0.2), (i, ratio)
+    est.adapt_window = 0
+    assert min(_linear_run(est, 3e-3, 2000.0).values()) > 10.0
+    est.adapt_window = Estimator().adapt_window
 
 
 def test_the_estimate_follows_the_truth_within_its_sigma(observed):
@@ -119,6 +146,12 @@ def test_the_controller_keeps_every_limit_reading_the_sensors(observed):
 def test_sensors_refuse_a_bad_field(field, value):
     with pytest.raises(ConfigError, match=f"sensors.{field}"):
         Sensors(**{field: value})
+
+
+@pytest.mark.parametrize("value", [-1, 1.5, True, 10001])
+def test_the_estimator_refuses_a_bad_adapt_window(value):
+    with pytest.raises(ConfigError, match="estimator.adapt_window"):
+        Estimator(adapt_window=value)
 
 
 def test_sensors_are_refused_by_name_and_without_a_controller():

@@ -26,8 +26,17 @@ latest distomat reading, if one was taken in the period; each reading is older t
 mean by half a period, the distomats' by its age), and the model's change over the period, taken as linear in
 time, brings it to the decision's time.
 
-The filter is not told about the platform's vibration in wind (its readings are instantaneous): the wind's
-dynamic height at a distomat reading is an error it does not model (stated in the operations report).
+In wind the platform vibrates (0.1-0.5 Hz, millimetres): a distomat reading is an instant of it, and the load
+cells' mean over a period keeps its slow part, errors that neither sensor's own figure contains and that the
+filter cannot know beforehand. Each channel's error variance is therefore matched to its innovations (covariance
+matching, Mehra 1970, IEEE Trans. Autom. Control 15(2)): over the last ``adapt_window`` updates of a channel, where
+the innovations' normalised square sum exceeds its chi-square 99 % quantile (the filter's own expectation, sensor
+errors alone), the channel's variance gains the excess, mean(e^2 - H P H^T - R_sensor); otherwise nothing (in calm
+air the filter is the textbook one). Docs/model.md N50.
+
+The estimate is of the quasi-static state (what a controller of jacks that move over minutes can act on), so its
+error is logged against the true state's mean over the period brought to the decision's time (by half the
+model's change over the period, as the load cells' mean is), and, apart, against the instantaneous truth.
 """
 
 from __future__ import annotations
@@ -41,6 +50,8 @@ from arecibo_casadi.control.jacks import KIP_N, measure, output_vector
 from arecibo_casadi.errors import ConfigError
 
 HOUR_S = 3600.0
+#: the innovations' chi-square quantile above which a channel's variance is matched to them (N50)
+ADAPT_QUANTILE = 0.99
 
 
 @dataclass(frozen=True)
@@ -107,10 +118,17 @@ class Estimator:
     #: the start's uncertainty: of the temperature (K) and of each corner's length (m), one sigma
     initial_temperature_k: float = 0.5
     initial_length_m: float = 1.0e-3
+    #: the updates over which each channel's variance is matched to its innovations (0: the sensors' figures only)
+    adapt_window: int = 10
     # set by prepare
     Gamma: np.ndarray | None = None
     H: np.ndarray | None = None
     log: list = field(default_factory=list)
+
+    def __post_init__(self):
+        a = self.adapt_window
+        if not (isinstance(a, int) and not isinstance(a, bool) and 0 <= a <= 10000):
+            raise ConfigError("estimator.adapt_window", a, "an integer in [0, 10000] (0: the sensors' figures only)")
 
     def prepare(self, inputs, config, step: float = 1.0) -> Estimator:
         """The disturbance directions (Gamma), the readings' rows (H), the start's estimate and covariance."""
@@ -145,6 +163,9 @@ class Estimator:
         self._rng = np.random.default_rng(self.sensors.seed)
         self._loads: list = []
         self._truth: list = []
+        # each channel's innovations (squares, and what the filter expected of them with the sensors' errors alone)
+        self._innovations: dict = {"load": [], "distomat": []}
+        self.extra_variance = {"load": 0.0, "distomat": 0.0}
         self._distomat: np.ndarray | None = None
         self._next_distomat_s = 0.0
         return self
@@ -161,7 +182,7 @@ class Estimator:
         """The sensors' readings of the true state ``x`` at ``t`` (parameters ``p``), with their errors drawn."""
         n, s = self._n, self.sensors
         truth = estimate_vector(self._system, x, p)
-        self._truth = [truth]  # the latest: the estimate's error is logged against the truth at the decision
+        self._truth.append(truth)  # the period's truth: the estimate's error is logged against it at the decision
         self._loads.append(truth[3 : 3 + n] + s.load_cell_sigma_n * self._rng.standard_normal(n))
         if t >= self._next_distomat_s - 1e-9:
             self._distomat = (t, truth[5 + n : 5 + 2 * n] + s.distomat_sigma_m * self._rng.standard_normal(n))
@@ -190,13 +211,20 @@ class Estimator:
         self.update(loads, distomat)
         entry = {"time_s": t, "readings_load": len(self._loads), "reading_distomat": self._distomat is not None}
         if self._truth:
-            truth = self._truth[-1]  # the true state at the decision (its last sample)
+            # the quasi-static truth: the period's mean brought to the decision's time; and the last sample's
+            truth = np.mean(self._truth, axis=0) + 0.5 * change
+            instant = self._truth[-1]
             entry.update(
                 focus_error_of_estimate_m=float(self.v[0] - truth[0]),
                 roll_error_of_estimate_rad=float(self.v[1] - truth[1]),
+                pitch_error_of_estimate_rad=float(self.v[2] - truth[2]),
+                focus_error_of_estimate_instant_m=float(self.v[0] - instant[0]),
             )
-            entry.update(pitch_error_of_estimate_rad=float(self.v[2] - truth[2]))
-        entry.update(focus_sigma_m=float(math.sqrt(max(self.P[0, 0], 0.0))))
+        entry.update(
+            focus_sigma_m=float(math.sqrt(max(self.P[0, 0], 0.0))),
+            load_extra_sigma_n=math.sqrt(self.extra_variance["load"]),
+            distomat_extra_sigma_m=math.sqrt(self.extra_variance["distomat"]),
+        )
         self.log.append(entry)
         self._loads, self._truth, self._distomat = [], [], None
         return as_seen(self.v, n)
@@ -212,16 +240,36 @@ class Estimator:
         distomats' latest reading (or None)."""
         n, s = self._n, self.sensors
         rows, R, y = [], [], []
+        channels = []
         if len(loads):
-            rows.append(self.H_load)
-            R += [s.load_cell_sigma_n**2 / len(loads)] * n
-            y.append(np.mean(loads, axis=0))
+            channels.append(("load", self.H_load, s.load_cell_sigma_n**2 / len(loads), np.mean(loads, axis=0)))
         if distomat is not None:
-            rows.append(self.H_distomat)
-            R += [s.distomat_sigma_m**2] * n
-            y.append(distomat)
+            channels.append(("distomat", self.H_distomat, s.distomat_sigma_m**2, np.asarray(distomat)))
+        for name, H, r_sensor, reading in channels:
+            self._match(name, reading - H @ self.v, np.diag(H @ self.P @ H.T) + r_sensor)
+            rows.append(H)
+            R += [r_sensor + self.extra_variance[name]] * n
+            y.append(reading)
         if rows:
             self.v, self.P = kalman_update(self.v, self.P, np.vstack(rows), np.diag(R), np.concatenate(y))
+
+    def _match(self, channel: str, innovation: np.ndarray, expected: np.ndarray) -> None:
+        """Covariance matching of ``channel`` (see the module docstring): its innovation before the update and the
+        variance the filter expected of it with the sensors' errors alone; the channel's extra variance after."""
+        if not self.adapt_window:
+            return
+        from scipy.stats import chi2
+
+        kept = self._innovations[channel]
+        kept.append((innovation**2, expected))
+        del kept[: -self.adapt_window]
+        squares = np.array([k[0] for k in kept])
+        expect = np.array([k[1] for k in kept])
+        # the excess is taken only where the innovations say the sensors' figures are too small (ADAPT_QUANTILE)
+        if np.sum(squares / expect) > chi2.ppf(ADAPT_QUANTILE, squares.size):
+            self.extra_variance[channel] = max(0.0, float(np.mean(squares - expect)))
+        else:
+            self.extra_variance[channel] = 0.0
 
     def describe(self) -> dict:
         """The filter's settings, JSON-ready."""
@@ -233,6 +281,7 @@ class Estimator:
             "length_walk_m_per_root_hour": self.length_walk_m,
             "initial_temperature_k": self.initial_temperature_k,
             "initial_length_m": self.initial_length_m,
+            "adapt_window": self.adapt_window,
         }
 
 

@@ -314,9 +314,13 @@ def _night_row(run, setpoint: dict, wall_s: float) -> tuple[dict, pd.DataFrame]:
     solve = [d["qp_solve_cpu_s"] for d in decisions] if _is_mpc(run) else []
     wall = [d["qp_solve_s"] for d in decisions] if _is_mpc(run) else []
     decide = [d["decide_s"] for d in decisions]
-    # the filter's focus estimate against the true mean since the last decision (what the reference reads)
-    est = [e["focus_error_of_estimate_m"] for e in run.extras.get("estimates", []) if "focus_error_of_estimate_m" in e]
+    # the filter's focus estimate against the quasi-static truth (the period's mean brought to the decision's time)
+    # and against the instant's; its own sigma; the distomats' extra sigma its covariance matching found
+    logged = [e for e in run.extras.get("estimates", []) if "focus_error_of_estimate_m" in e]
+    est = [e["focus_error_of_estimate_m"] for e in logged]
+    instant = [e["focus_error_of_estimate_instant_m"] for e in logged]
     sig = [e["focus_sigma_m"] for e in run.extras.get("estimates", [])]
+    extra = [e["distomat_extra_sigma_m"] for e in run.extras.get("estimates", [])]
     focus_rms = float(np.sqrt(np.mean(focus**2)))
     row = {
         # the MPC's objective per sample (an error of 0.5 mm of focus or 10 arcsec of tilt costs 1), time-averaged:
@@ -338,6 +342,10 @@ def _night_row(run, setpoint: dict, wall_s: float) -> tuple[dict, pd.DataFrame]:
         "max_decision_ms": 1e3 * max(decide) if decide else math.nan,
         "estimate_focus_error_rms_mm": 1e3 * float(np.sqrt(np.mean(np.square(est)))) if est else math.nan,
         "estimate_focus_sigma_mm": 1e3 * float(np.sqrt(np.mean(np.square(sig)))) if sig else math.nan,
+        "estimate_focus_error_instant_rms_mm": 1e3 * float(np.sqrt(np.mean(np.square(instant))))
+        if instant
+        else math.nan,
+        "distomat_extra_sigma_mm": 1e3 * float(np.sqrt(np.mean(np.square(extra)))) if extra else math.nan,
         "wall_s": wall_s,
         "focus_goal": at_most(1e3 * focus_rms, 1e3 * GOAL_FOCUS_RMS_M, "focus error rms, mm"),
         "tilt_goal": at_most(float(tilt.max()), GOAL_TILT_ARCSEC, "tilt, arcsec, at every sample"),
@@ -701,12 +709,25 @@ def _bound_lines(res: OperationsResults) -> list[str]:
         f"{Sensors().distomat_period_s:g} s, {1e3 * Sensors().distomat_sigma_m:g} mm) and the load cells "
         f"(every second, {Sensors().load_cell_sigma_n / KIP_N:g} kips, an assumption) through a Kalman filter on "
         "the quasi-static model (`control.estimator`, docs/model.md N46), instead of the true outputs. The filter's "
-        "focus estimate against the true state at each decision (rms), the error the filter itself expects (its "
-        "sigma, rms) and the run's focus error rms; the filter is not told of the platform's vibration in wind, "
-        "which its instantaneous distomat readings carry:",
+        "focus estimate at each decision against the quasi-static truth (the true state's mean over the period, "
+        "brought to the decision's time by half the model's change; rms), the error the filter itself expects (its "
+        "sigma, rms), the estimate against the instant's truth (which carries the platform's vibration in wind, "
+        "which no estimate of jacks that move over minutes follows), the extra sigma its covariance matching found "
+        "in the distomats' readings (an instant of the vibrating platform; N50; rms over the decisions) and the "
+        "run's focus error rms:",
         "",
         markdown_table(
-            night[["wind", "estimate_focus_error_rms_mm", "estimate_focus_sigma_mm", "focus_rms_mm"]], ".4g"
+            night[
+                [
+                    "wind",
+                    "estimate_focus_error_rms_mm",
+                    "estimate_focus_sigma_mm",
+                    "estimate_focus_error_instant_rms_mm",
+                    "distomat_extra_sigma_mm",
+                    "focus_rms_mm",
+                ]
+            ],
+            ".4g",
         ),
         "",
         f"Goal (issue 36): with the estimator within {100 * ESTIMATOR_TOLERANCE:g} % of the bound on focus rms and "
