@@ -783,15 +783,37 @@ class _GustLines:
 
 
 def _gust_lines(config, field, equilibrium, extra_damping_per_s: float = 0.0) -> _GustLines:
+    lam, V, VB, C, D = _modes_about(config, equilibrium, field.mean.vector(), extra_damping_per_s)
+    f, W = field.turbulence.lines(field.mean)
+    omega = 2.0 * math.pi * f
+    modal = (VB @ W) / (1j * omega[None, :] - lam[:, None])
+    return _GustLines(V, modal, omega, W, C, D)
+
+
+#: the last linearisations' modes, keyed by what they depend on (the seeds of a Monte Carlo case share one)
+_MODES: dict = {}
+
+
+def _modes_about(config, equilibrium, mean_vector: np.ndarray, extra_damping_per_s: float):
+    """(eigenvalues, eigenvectors V, V^-1 B, C, D) of the linearisation about ``equilibrium`` in the mean wind:
+    the same for every seed of a case, so computed once and kept (the last few; read-only)."""
     structure = structure_of(config)
     p = np.array(equilibrium_parameters(equilibrium), dtype=float)
     p[structure.parameter_layout.index["extra_damping_per_s"]] = extra_damping_per_s
-    A, B, C, D = (np.asarray(m) for m in linearisation(structure)(equilibrium.state, field.mean.vector(), p))
-    lam, V = np.linalg.eig(A)
-    f, W = field.turbulence.lines(field.mean)
-    omega = 2.0 * math.pi * f
-    modal = np.linalg.solve(V, B @ W) / (1j * omega[None, :] - lam[:, None])
-    return _GustLines(V, modal, omega, W, C, D)
+    state = np.asarray(equilibrium.state, dtype=float)
+    key = (structure, state.tobytes(), np.asarray(mean_vector, dtype=float).tobytes(), p.tobytes())
+    found = _MODES.get(key)
+    if found is None:
+        A, B, C, D = (np.asarray(m) for m in linearisation(structure)(state, mean_vector, p))
+        lam, V = np.linalg.eig(A)
+        # V^-1 B (3 columns) once, not V^-1 (B W) with a column per line (9600 for a 600 s series)
+        found = (lam, V, np.linalg.solve(V, B), C, D)
+        for a in found:
+            a.flags.writeable = False
+        if len(_MODES) >= 8:
+            _MODES.pop(next(iter(_MODES)))
+        _MODES[key] = found
+    return found
 
 
 def _sum_lines(coefficients: np.ndarray, omega: np.ndarray, times_s, chunk: int = 256) -> np.ndarray:

@@ -6,7 +6,9 @@ Monte Carlo's throughput on the sweep engine, side by side in one run (issue 27'
 - one 600 s turbulent run of the same case (radau5-adaptive compiled, series gusts, from the steady-wind
   equilibrium), the median of the same rounds, interleaved with the spectral calls;
 - ``--seeds`` Monte Carlo seeds of 600 s on the sweep engine with ``--workers`` processes and a fresh store, their
-  wall time projected to 1000 seeds (the goal: under 10 minutes on 2 workers at 5 elements).
+  wall time projected to 1000 seeds (the goals: under 10 minutes on 2 workers at 5 elements, issue 27; under 8,
+  issue 37). Each seed's run carries its linear twin (issue 37 item 3) and starts stationary; what every seed of a
+  case shares (the gust spectrum's bins, the linearisation's modes) is computed once per worker.
 
 The goals: the spectral analysis under 50 ms and at least 10,000 times faster than the 600 s it describes.
 
@@ -96,9 +98,14 @@ def _run(args) -> int:
         ("spectral analysis under 50 ms", spec < 0.05, f"{1e3 * spec:.1f} ms"),
         ("spectral analysis 10,000 times faster than its 600 s", duration / spec >= 1e4, f"{duration / spec:.0f}"),
         (
-            f"1000 seeds x 600 s on {args.workers} workers under 10 minutes",
+            f"1000 seeds x 600 s on {args.workers} workers under 10 minutes (issue 27)",
             per_1000 < 600.0,
             f"{per_1000 / 60:.1f} min projected from {args.seeds} seeds, {failed} failed",
+        ),
+        (
+            "the same under 8 minutes (issue 37)",
+            per_1000 < 480.0,
+            f"{per_1000 / 60:.1f} min",
         ),
     ]
     line = "; ".join(f"goal: {what}: {'met' if ok else 'missed'} ({shown})" for what, ok, shown in goals)

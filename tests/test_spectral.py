@@ -274,3 +274,27 @@ def test_the_linear_metrics_are_their_rows_and_the_magnitudes_keep_their_second_
     assert e["mean"] ** 2 + e.rms**2 == pytest.approx(second, rel=0.03)
     assert table.loc["error_in_fp_m", "treatment"].startswith("magnitude")
     assert table.loc["max_utilisation", "mean"] >= table.filter(like="utilisation_", axis=0)["mean"].max() - 1e-9
+
+
+def test_what_every_seed_shares_is_computed_once_and_keyed_by_all_it_depends_on():
+    """The gust bins' variances and the linearisation's modes are kept per process for the seeds of a case: the
+    kept bins are the computation's to the bit and read-only, another seed shares them, another intensity does not;
+    the kept modes are one object for the same equilibrium and mean wind, and others for another extra damping."""
+    from arecibo_casadi.spectral import _modes_about
+
+    turb = Turbulence(intensity=0.1, seed=3, synthesis="series", record_s=60.0)
+    _, edges, _ = turb.series_frequencies()
+    kept = turb.bin_variances(WIND, edges)
+    np.testing.assert_array_equal(kept, turb._bin_variances_now(WIND.speed_m_s, edges))
+    assert not kept.flags.writeable
+    from dataclasses import replace
+
+    assert replace(turb, seed=9).bin_variances(WIND, edges) is kept
+    stronger = replace(turb, intensity=0.2).bin_variances(WIND, edges)
+    np.testing.assert_allclose(stronger, 4.0 * kept, rtol=1e-12)
+    cfg = ac.original()
+    eq = ac.solve_equilibrium(cfg, WIND, reference=ac.solve_equilibrium(cfg))
+    a = _modes_about(cfg, eq, WIND.vector(), 0.0)
+    assert _modes_about(cfg, eq, WIND.vector(), 0.0) is a
+    b = _modes_about(cfg, eq, WIND.vector(), 0.05)
+    assert b is not a and np.max(np.abs(b[0].real - a[0].real)) > 0.01

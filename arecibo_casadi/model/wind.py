@@ -227,13 +227,20 @@ class Turbulence:
         return f, mean.axes().T @ local
 
     def bin_variances(self, mean: SteadyWind, edges: np.ndarray) -> np.ndarray:
-        """The spectrum's integral over each bin [edges_j, edges_j+1], (3, m), (m/s)^2 (trapezoid, 64 points)."""
+        """The spectrum's integral over each bin [edges_j, edges_j+1], (3, m), (m/s)^2 (trapezoid, 64 points).
+
+        The same for every seed: computed once per (spectrum, mean speed, bins) and shared, read-only (a series
+        of 600 s has 9600 bins: 74 ms a call, three calls a Monte Carlo seed)."""
+        edges = np.ascontiguousarray(edges, dtype=float)
+        return _bin_variances(replace(self, seed=0), float(mean.speed_m_s), edges.tobytes())
+
+    def _bin_variances_now(self, speed_m_s: float, edges: np.ndarray) -> np.ndarray:
         fine = np.linspace(0.0, 1.0, 65)
         grid = edges[:-1, None] + np.diff(edges)[:, None] * fine[None, :]
         out = np.empty((3, len(edges) - 1))
         for c in range(3):
             # numpy's trapezoid: scipy.integrate would cost 0.3 s of start-up
-            out[c] = np.trapezoid(self.spectrum_density(grid, mean.speed_m_s, c), grid, axis=1)
+            out[c] = np.trapezoid(self.spectrum_density(grid, speed_m_s, c), grid, axis=1)
         return out
 
     @property
@@ -388,6 +395,14 @@ class WindField:
         if self.ramp is not None:
             w = w * self.ramp.factor(t)[:, None]
         return w
+
+
+@functools.lru_cache(maxsize=32)
+def _bin_variances(turbulence: Turbulence, speed_m_s: float, edges: bytes) -> np.ndarray:
+    """:meth:`Turbulence.bin_variances` of a seedless ``turbulence``, cached (read-only)."""
+    out = turbulence._bin_variances_now(speed_m_s, np.frombuffer(edges, dtype=float))
+    out.flags.writeable = False
+    return out
 
 
 @functools.lru_cache(maxsize=8)
