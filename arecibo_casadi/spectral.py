@@ -733,7 +733,6 @@ __all__ = [
     "clump_fraction",
     "linear_twin",
     "linearisation",
-    "twin_force_metrics",
     "peak_factor",
     "periodic_response",
     "spectral_response",
@@ -829,18 +828,6 @@ def _sum_lines(coefficients: np.ndarray, omega: np.ndarray, times_s, chunk: int 
     return out
 
 
-#: the run metrics that are state components, and where they sit: (the centre of mass's slice or the Euler angles',
-#: the component) of :class:`~arecibo_casadi.model.state.StateLayout`
-TWIN_METRICS = {
-    "cm_x_m": ("cm", 0),
-    "cm_y_m": ("cm", 1),
-    "cm_z_m": ("cm", 2),
-    "phi_rad": ("euler", 0),
-    "theta_rad": ("euler", 1),
-    "psi_rad": ("euler", 2),
-}
-
-
 def _sum_lines_fft(coefficients: np.ndarray, omega: np.ndarray, times: np.ndarray) -> np.ndarray | None:
     """The sum of :func:`_sum_lines` by one inverse FFT, or None where it does not apply.
 
@@ -870,35 +857,27 @@ def _sum_lines_fft(coefficients: np.ndarray, omega: np.ndarray, times: np.ndarra
     return full[:, np.arange(times.size) % n].real
 
 
-def twin_force_metrics(config: AreciboConfig) -> dict[str, int]:
-    """The run metrics of the tower-top forces (``tower_top_tension_t1_main_n``) and their rows among the
-    linearisation's outputs (:func:`output_names`): each chain's force on its tower top."""
-    names = output_names(config)
-    return {
-        "tower_top_tension_" + name[len("tower_top_force_") :]: i
-        for i, name in enumerate(names)
-        if name.startswith("tower_top_force_")
-    }
-
-
 def linear_twin(simulation, equilibrium: Equilibrium) -> dict[str, np.ndarray]:
     """The run's linear twin (issue 37 item 3): the same gust lines through the linearised model about the run's
-    steady-wind ``equilibrium``, at the run's output times, for every metric of :data:`TWIN_METRICS` and every
-    tower-top force of :func:`twin_force_metrics` (the linearised output y0 + C dx + D gust) (metric -> values).
+    steady-wind ``equilibrium``, at the run's output times, for every metric of the frequency-domain metric table
+    (:meth:`SpectralResponse.metrics`, the run's names): the raw rows linearised, y0 + C dx + D gust, and each metric
+    from them as :meth:`SpectralResponse.metrics` takes it (a linear metric its linear map, a magnitude evaluated on
+    them as a run evaluates it; the focal plane and the towers' rest the zero-wind equilibrium's) (metric -> values).
     Exact for a linear model started in its periodic state (``start='stationary'``): the nonlinear run and its twin
     then differ by the nonlinear terms alone, seed by seed."""
     config = simulation.config
-    lay = structure_of(config).state_layout
-    rows = [getattr(lay, part).start + k for part, k in TWIN_METRICS.values()]
+    structure = structure_of(config)
     lines = _gust_lines(config, simulation.wind, equilibrium)
-    times = simulation.times_s
-    states = equilibrium.state[rows][:, None] + _sum_lines(lines.V[rows] @ lines.modal, lines.omega, times)
-    out = dict(zip(TWIN_METRICS, states, strict=True))
-    forces = twin_force_metrics(config)
-    if forces:
-        idx = np.array(list(forces.values()))
-        # the outputs' lines: through the states (C V modal) and straight from the gusts (D W)
-        coefficients = lines.C[idx] @ lines.V @ lines.modal + lines.D[idx] @ lines.W
-        y0 = np.asarray(equilibrium.tower_top_tension_n, dtype=float)[idx - 6]
-        out.update(zip(forces, y0[:, None] + _sum_lines(coefficients, lines.omega, times), strict=True))
+    p = np.array(equilibrium_parameters(equilibrium), dtype=float)
+    p[structure.parameter_layout.index["extra_damping_per_s"]] = 0.0
+    mean_wind = simulation.wind.mean.vector()
+    y0, C, D = (np.asarray(m) for m in metric_linearisation(structure)(equilibrium.state, mean_wind, p))
+    # the raw rows' lines: through the states (C V modal) and straight from the gusts (D W)
+    coefficients = C @ lines.V @ lines.modal + D @ lines.W
+    raw = y0.ravel()[:, None] + _sum_lines(coefficients, lines.omega, simulation.times_s)
+    reference = solve_equilibrium(config)  # zero wind: the focal plane and the towers' rest, as in a run
+    names, L, c, util = _linear_metrics(config, reference, raw.shape[0])
+    linear = L @ raw + c[:, None]
+    out = dict(zip(names, linear, strict=True))
+    out.update(_magnitudes(raw, _row_slices(config), reference, linear[util]))
     return out

@@ -24,14 +24,13 @@ from arecibo_casadi.config.presets import original
 from arecibo_casadi.equilibrium import solve_equilibrium
 from arecibo_casadi.model.wind import SteadyWind, Turbulence, WindField
 from arecibo_casadi.spectral import (
-    TWIN_METRICS,
+    MAGNITUDE_METRICS,
     SpectralResponse,
     clump_fraction,
     linear_twin,
     peak_factor,
     spectral_response,
     transfer,
-    twin_force_metrics,
 )
 
 
@@ -84,6 +83,12 @@ def short_case():
 
 
 def test_the_linear_twin_is_the_spectral_path_line_by_line(short_case):
+    """The twin of every metric of the metric table (its names): the linear ones' mean square is the spectral
+    path's line by line (Parseval), the state rows' and the tower-top forces' through the linearisation's own
+    transfer (the states, and straight from the gusts); the magnitudes are the metric evaluated on the twin's rows
+    (the tilt the angle of the body axis, here against the Euler angles' first-order tilt)."""
+    from arecibo_casadi.spectral import _linear_metrics
+
     cfg, field, steady, spec = short_case
     f, W = field.turbulence.lines(field.mean)
     period = 1.0 / (f[1] - f[0])
@@ -91,23 +96,26 @@ def test_the_linear_twin_is_the_spectral_path_line_by_line(short_case):
     times = np.arange(n) * period / n
     run = SimpleNamespace(config=cfg, wind=field, times_s=times)
     twin = linear_twin(run, steady)
+    names = _linear_metrics(cfg, solve_equilibrium(cfg), 200)[0]
+    assert set(twin) == set(names) | set(MAGNITUDE_METRICS)
     # the spectral path: each line through H(f) (per m/s along, across and up the wind), Parseval for the mean square
     H = transfer(*spec.modal_form, f)
     y = np.einsum("fyk,kf->fy", H, field.mean.axes() @ W)
-    forces = twin_force_metrics(cfg)
+    forces = [m for m in names if m.startswith("tower_top_tension_")]
     pairs = [("cm_x_m", "cm_along_m"), ("cm_z_m", "cm_z_m"), ("psi_rad", "psi_rad")]
-    # the tower-top forces: the linearised output, through the states and straight from the gusts (issue 37: the
-    # Monte Carlo's force verdicts had no twin)
     pairs += [(metric, "tower_top_force_" + metric[len("tower_top_tension_") :]) for metric in forces]
+    assert len(forces) == 3  # the thesis's network: one chain per tower
     for metric, output in pairs:
         j = spec.outputs.index(output)
         expected = math.sqrt(0.5 * np.sum(np.abs(y[:, j]) ** 2))
         x = twin[metric]
         assert np.sqrt(np.mean((x - np.mean(x)) ** 2)) == pytest.approx(expected, rel=1e-6), metric
-    assert set(twin) == set(TWIN_METRICS) | set(forces) and forces
     # the forces' twin sits about the steady-wind tension
-    for metric, i in forces.items():
-        assert np.mean(twin[metric]) == pytest.approx(steady.tower_top_tension_n[i - 6], rel=1e-2)
+    for k, metric in enumerate(forces):
+        assert np.mean(twin[metric]) == pytest.approx(steady.tower_top_tension_n[k], rel=1e-2), metric
+    # a magnitude: the tilt from the twin's body axis is, to first order, the Euler angles' hypotenuse
+    tilt = np.hypot(twin["phi_rad"], twin["theta_rad"])
+    np.testing.assert_allclose(twin["tilt_rad"], tilt, rtol=1e-3, atol=1e-9)
 
 
 def test_paired_seeds_are_unbiased_where_the_model_is_nearly_linear():
