@@ -287,10 +287,10 @@ MUTATIONS = [
         ("tests/test_fatigue.py",),
     ),
     (
-        "the tower-top forces' twin without the gusts' direct term",
+        "the twin's raw rows without the gusts' direct term",
         "arecibo_casadi/spectral.py",
-        "coefficients = lines.C[idx] @ lines.V @ lines.modal + lines.D[idx] @ lines.W",
-        "coefficients = lines.C[idx] @ lines.V @ lines.modal",
+        "coefficients = C @ lines.V @ lines.modal + D @ lines.W",
+        "coefficients = C @ lines.V @ lines.modal",
         ("tests/test_wind_statistics.py",),
     ),
     (
