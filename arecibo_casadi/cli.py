@@ -1038,6 +1038,7 @@ def cmd_failure(args) -> int:
         max_order=args.max_order,
         jit=args.jit,
         jacks=args.failure_jacks or "locked",
+        extra_damping_per_s=0.0 if args.extra_damping is None else args.extra_damping,
     )
     summary = run.summary()
     fallback = False
@@ -1802,6 +1803,12 @@ def _simulate_integrator_arguments(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--max-order", type=int, help="maximum order (CVODES, IDAS; left out: the solver's, 5 for BDF, 12 for Adams)"
+    )
+    g.add_argument(
+        "--extra-damping",
+        type=float,
+        metavar="PER_S",
+        help="added mass-proportional damping, 1/s (force -alpha m v on every mass; left out: 0)",
     )
     g.add_argument(
         "--jit",

@@ -867,9 +867,11 @@ def linear_twin(simulation, equilibrium: Equilibrium) -> dict[str, np.ndarray]:
     then differ by the nonlinear terms alone, seed by seed."""
     config = simulation.config
     structure = structure_of(config)
-    lines = _gust_lines(config, simulation.wind, equilibrium)
+    # the run's own added damping (the twin is the run's linearisation, its periodic start the run's)
+    damping = float(getattr(simulation, "extra_damping_per_s", 0.0))
+    lines = _gust_lines(config, simulation.wind, equilibrium, damping)
     p = np.array(equilibrium_parameters(equilibrium), dtype=float)
-    p[structure.parameter_layout.index["extra_damping_per_s"]] = 0.0
+    p[structure.parameter_layout.index["extra_damping_per_s"]] = damping
     mean_wind = simulation.wind.mean.vector()
     y0, C, D = (np.asarray(m) for m in metric_linearisation(structure)(equilibrium.state, mean_wind, p))
     # the raw rows' lines: through the states (C V modal) and straight from the gusts (D W)

@@ -20,7 +20,8 @@ A case is one row of a pandas DataFrame. Columns it understands:
   :data:`~arecibo_casadi.fatigue.SN_CURVES`: Miner's damage per second of one real cable of every group, from
   the rainflow counts of its force after ``statistics_from_s``) and ``linear_twin`` (False; True with
   ``start = stationary``: the rms and maximum of the run's linear twin, ``twin_<metric>_rms|max``, the same gusts
-  through the linearised model, :func:`~arecibo_casadi.spectral.linear_twin`);
+  through the linearised model, :func:`~arecibo_casadi.spectral.linear_twin`) and ``extra_damping_per_s`` (0:
+  mass-proportional damping added to the wind run, 1/s, as ``arecibo simulate --extra-damping``);
 * labels (:data:`META_COLUMNS`, or any column starting with ``meta.``) are
   carried through untouched and do not enter the case's identity.
 
@@ -98,6 +99,7 @@ RUN_COLUMNS = {
     "statistics_from_s": 0.0,
     "fatigue_curve": None,
     "linear_twin": False,
+    "extra_damping_per_s": 0.0,
 }
 #: which outputs a wind run reports: the thesis's (RESULT_METRICS), or every metric of the run with its minimum too
 OUTPUT_SETS = ("thesis", "all")
@@ -295,6 +297,7 @@ NUMBER_COLUMNS = (
     "output_step_s",
     "exceedance_limit_m",
     "statistics_from_s",
+    "extra_damping_per_s",
 )
 
 
@@ -391,6 +394,9 @@ def _check_run_values(spec: dict, row: dict) -> None:
         float(spec["wind_speed_m_s"]),
         spec["turbulence_intensity"] is not None,
     )
+    from arecibo_casadi.simulate.run import check_number
+
+    check_number("extra_damping_per_s", float(spec["extra_damping_per_s"]))  # simulate's rule
     if spec["fatigue_curve"] is not None:
         from arecibo_casadi.fatigue import sn_curve
 
@@ -534,6 +540,7 @@ def run_request(spec: dict, wind):
         wind_direction_deg=float(wind.direction_deg),
         integrator=spec["integrator"],
         jit=bool(spec["jit"]),
+        extra_damping_per_s=float(spec["extra_damping_per_s"]),
         **gusts,
     )
 

@@ -119,6 +119,7 @@ FLAGS = {
         "--step": (["--integrator", "rk4"], "0.005", "call"),
         "--max-order": (["--integrator", "cvodes-bdf"], "3", "call"),
         "--jit": (["--integrator", "rk4"], None, "call"),
+        "--extra-damping": ([], "0.05", "call"),
         "--break-cable": ([], "T3:main:1@1", "call"),
         "--cascade": ([], None, "call"),
         "--socket-slip": ([], "T3:main:1@0.5:0.2:1.0", "call"),

@@ -361,24 +361,38 @@ def test_a_stationary_run_is_the_same_through_the_cli_a_case_table_and_the_api(t
         "statistics_from_s": 4.0,
         "duration_s": 10.0,
         "integrator": "cvodes-bdf",
+        "extra_damping_per_s": 0.05,
     }
     swept = run_sweep(pd.DataFrame([row]), workers=1, cache_dir=tmp_path / "store", progress=False).iloc[0]
     assert swept.error == ""
     argv = ["simulate", "--elements", "3", "--wind-speed", "10", "--turbulence-intensity", "0.1", "--seed", "4"]
     argv += ["--start", "mean_wind", "--statistics-from", "4", "--duration", "10", "--integrator", "cvodes-bdf"]
+    argv += ["--extra-damping", "0.05"]
     assert main([*argv, "--json"]) == 0
     cli = json.loads(capsys.readouterr().out)
     assert cli["start"] == "mean_wind" and cli["statistics_from_s"] == 4.0 and cli["ramp"] is None
+    assert cli["extra_damping_per_s"] == 0.05
     wind = WindField(mean=SteadyWind(speed_m_s=10.0), ramp=None, turbulence=Turbulence(intensity=0.1, seed=4))
-    api = simulate(
-        original().replace(n_elements=3), wind, 10.0, integrator="cvodes-bdf", start="mean_wind", statistics_from_s=4.0
-    )
+    cfg3 = original().replace(n_elements=3)
+    keywords = {"integrator": "cvodes-bdf", "start": "mean_wind", "statistics_from_s": 4.0}
+    api = simulate(cfg3, wind, 10.0, extra_damping_per_s=0.05, **keywords)
     for metric in ("error_in_fp_m", "tilt_rad", "pointing_accuracy_m"):
         for ind in ("avg", "rms", "peak"):
             assert cli["indicators"][metric][ind] == api.indicator_values[metric][ind] == swept[f"{metric}_{ind}"]
-    # the window is honoured: the indicators over every sample differ
-    everything = simulate(original().replace(n_elements=3), wind, 10.0, integrator="cvodes-bdf", start="mean_wind")
+    # the window and the damping are honoured: the indicators over every sample differ, and those undamped
+    everything = simulate(cfg3, wind, 10.0, integrator="cvodes-bdf", start="mean_wind", extra_damping_per_s=0.05)
     assert everything.indicator_values["error_in_fp_m"]["rms"] != api.indicator_values["error_in_fp_m"]["rms"]
+    undamped = simulate(cfg3, wind, 10.0, **keywords)
+    assert undamped.indicator_values["error_in_fp_m"]["rms"] != api.indicator_values["error_in_fp_m"]["rms"]
+    # negative damping is refused on every face, naming the field
+    with pytest.raises(ConfigError, match="extra_damping_per_s"):
+        simulate(cfg3, wind, 10.0, extra_damping_per_s=-0.1, **keywords)
+    from arecibo_casadi.sweep import validate_cases
+
+    with pytest.raises(ConfigError, match="extra_damping_per_s"):
+        validate_cases(pd.DataFrame([{**row, "extra_damping_per_s": -0.1}]))
+    assert main([*argv[:-1], "-0.1"]) == 2
+    assert "extra_damping_per_s" in capsys.readouterr().err
 
 
 def test_a_long_sweep_says_how_long_before_it_starts(capsys):

@@ -79,6 +79,7 @@ def _simulation(
     wall,
     start: str = "rest",
     statistics_from_s: float = 0.0,
+    extra_damping_per_s: float = 0.0,
 ) -> Simulation:
     """The :class:`Simulation` of a finished run: its time series, indicators (after ``statistics_from_s``) and
     statistics."""
@@ -109,6 +110,7 @@ def _simulation(
         extras=extras,
         start=start,
         statistics_from_s=float(statistics_from_s),
+        extra_damping_per_s=float(extra_damping_per_s),
     )
 
 
@@ -241,6 +243,7 @@ def simulate(
         wall,
         start,
         statistics_from_s,
+        extra_damping_per_s,
     )
 
 

@@ -7,8 +7,8 @@ turns a file into the very flags it names (so every refusal of a flag is the fil
 command line beside the file's is refused as given twice), ``--save-run FILE`` writes the flags given as a file,
 and :meth:`RunRequest.run` calls :func:`~arecibo_casadi.simulate.simulate` with the same values.
 
-Not yet in a request: the failure runs' events (breaks, slips, the cascade), the start from a given state and
-the extra damping (``simulate`` keywords); a file naming one is refused with the names it may hold.
+Not yet in a request: the failure runs' events (breaks, slips, the cascade) and the start from a given state
+(``simulate`` keywords); a file naming one is refused with the names it may hold.
 """
 
 from __future__ import annotations
@@ -47,6 +47,7 @@ RUN_FIELDS: dict[str, tuple[str, str, type]] = {
     "solver.step_s": ("step_s", "--step", float),
     "solver.max_order": ("max_order", "--max-order", int),
     "solver.jit": ("jit", "--jit", bool),
+    "damping.extra_per_s": ("extra_damping_per_s", "--extra-damping", float),
     "operation.track": ("track", "--track", str),
     "operation.temperature_ramp_k": ("temperature_ramp_k", "--temperature-ramp", float),
     "operation.controller": ("controller", "--controller", str),
@@ -86,6 +87,8 @@ class RunRequest:
     step_s: float | None = None
     max_order: int | None = None
     jit: bool | None = None
+    #: mass-proportional damping added to the model, 1/s (none: 0)
+    extra_damping_per_s: float | None = None
     track: str | None = None
     temperature_ramp_k: float | None = None
     controller: str | None = None
@@ -228,6 +231,7 @@ class RunRequest:
             "sensors": self.sensors,
             "start": self.start or "rest",
             "statistics_from_s": 0.0 if self.statistics_from_s is None else self.statistics_from_s,
+            "extra_damping_per_s": 0.0 if self.extra_damping_per_s is None else self.extra_damping_per_s,
         }
         if self.track is not None:
             from arecibo_casadi.control.track import Track

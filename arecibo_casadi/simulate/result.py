@@ -42,6 +42,8 @@ class Simulation:
     start: str = "rest"
     #: the indicators are over the samples after this time, s (a spin-up left out; 0: every sample)
     statistics_from_s: float = 0.0
+    #: the mass-proportional damping added to the model, 1/s (0: the model's own damping alone)
+    extra_damping_per_s: float = 0.0
 
     @functools.cached_property
     def frame(self) -> pd.DataFrame:
@@ -82,6 +84,7 @@ class Simulation:
             "output_step_s": self.output_step_s,
             "start": self.start,
             "statistics_from_s": self.statistics_from_s,
+            "extra_damping_per_s": self.extra_damping_per_s,
             "integrator": self.integrator,
             "indicators": self.indicator_dict(),
             "solver": dict(self.stats),
@@ -102,6 +105,7 @@ class Simulation:
                 output_step_s=self.output_step_s,
                 start=self.start,
                 statistics_from_s=self.statistics_from_s,
+                extra_damping_per_s=self.extra_damping_per_s,
             ),
         }
 
@@ -223,6 +227,7 @@ class Simulation:
             extras={"loaded_from": str(folder)},
             start=summary.get("start", "rest"),
             statistics_from_s=float(summary.get("statistics_from_s", 0.0)),
+            extra_damping_per_s=float(summary.get("extra_damping_per_s", 0.0)),
         )
 
     def plot(self, out_dir: str | Path | None = None):
