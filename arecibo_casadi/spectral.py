@@ -296,18 +296,22 @@ class SpectralResponse:
     def metrics(self, output_step_s: float = 0.1, *, records: int = 16, windows: int = 4, seed: int = 0):
         """Every metric a run of this case reports, under the run's names (issue 34 item 4: the thesis's focal-plane
         errors, tilt and pointing accuracy, the feed's focus and pointing, the forces per chain, per real cable and
-        their utilisation), about the steady-wind equilibrium, as a DataFrame indexed by metric: ``mean``, ``rms``,
-        ``expected_max`` over :attr:`duration_s`, its ``max_standard_error`` (sampling; NaN for Davenport's),
-        ``max_method`` and ``treatment``.
+        their utilisation), about the steady-wind equilibrium, as a DataFrame indexed by metric: ``mean``, ``rms``
+        (about the stationary mean), ``rms_windowed`` (the expectation of the rms a run of :attr:`duration_s`
+        sampled every ``output_step_s`` reports, about its own mean: eq. 6.9), ``expected_max`` over
+        :attr:`duration_s`, its ``max_standard_error`` (sampling; NaN for Davenport's), ``max_method`` and
+        ``treatment``.
 
         A metric linear in the state (a position, an angle, a force, a utilisation) is treated exactly to first
         order: its transfer function is the linear map of its raw rows' (:func:`metric_linearisation`), its rms
-        the spectral integral, its maximum by :meth:`extremes`' rule. A magnitude or a maximum
+        the spectral integral (windowed: less the window mean's variance, the spectrum through the Fejer kernel of
+        the run's samples), its maximum by :meth:`extremes`' rule. A magnitude or a maximum
         (:data:`MAGNITUDE_METRICS`: the in-plane error, the tilt, the pointing errors, the feed's offset, the
         largest utilisation) has no first-order response where its mean is near zero: its raw rows are synthesised
         jointly (``records`` Gaussian records of ``windows`` durations, each gust component's phases random and
         shared by every row, sampled every ``output_step_s``) and the metric evaluated on them as a run evaluates
-        it: its mean, rms and expected maximum are sample statistics (the maximum's standard error given). The
+        it: its mean, rms (pooled, and window by window about each window's mean) and expected maximum are sample
+        statistics (the maximum's standard error given). The
         focal plane and the towers' rest are the zero-wind equilibrium's, as in a run (docs/model.md N48)."""
         import pandas as pd
 
@@ -337,10 +341,20 @@ class SpectralResponse:
         )
         st = linear.extremes(output_step_s)
         davenport = st["extreme_method"] == "davenport"
+        # the rms a run reports (eq. 6.9: about its own mean over its N samples): the variance less the variance of
+        # the window's sample mean, the spectrum through the Fejer kernel (sin(pi f N dt) / (N sin(pi f dt)))^2
+        T, dt = self.duration_s, float(output_step_s)
+        per = int(round(T / dt))
+        f = self.frequencies_hz
+        with np.errstate(invalid="ignore", divide="ignore"):
+            fejer = (np.sin(math.pi * f * per * dt) / (per * np.sin(math.pi * f * dt))) ** 2
+        fejer = np.where(f * dt < 1e-12, 1.0, fejer)
+        mean_var = np.trapezoid(linear.output_spectra * fejer[None, :], f, axis=1)
         table = pd.DataFrame(
             {
                 "mean": st["mean"],
                 "rms": st["rms"],
+                "rms_windowed": np.sqrt(np.maximum(np.asarray(st["rms"]) ** 2 - mean_var, 0.0)),
                 "expected_max": st["extreme_max"],
                 "max_standard_error": np.where(davenport, np.nan, st["synthesis_standard_error"]),
                 "max_method": st["extreme_method"],
@@ -349,8 +363,6 @@ class SpectralResponse:
         )
         # the magnitudes: the raw rows synthesised jointly on df = 1 / (windows T), each bin's gust variance the
         # spectrum's integral over it
-        T, dt = self.duration_s, float(output_step_s)
-        per = int(round(T / dt))
         n = windows * per
         k = np.arange(n // 2 + 1)
         f = self.frequencies_hz
@@ -367,6 +379,7 @@ class SpectralResponse:
         rng = np.random.default_rng(seed)
         sums = {m: [0.0, 0.0] for m in MAGNITUDE_METRICS}
         maxima = {m: [] for m in MAGNITUDE_METRICS}
+        window_vars = {m: [] for m in MAGNITUDE_METRICS}
         r = _row_slices(cfg)
         for _ in range(records):
             phases = np.exp(2j * math.pi * rng.random((3, live.size)))
@@ -378,6 +391,7 @@ class SpectralResponse:
                 sums[m][0] += float(series.sum())
                 sums[m][1] += float(np.sum(series**2))
                 maxima[m].extend(series[: windows * per].reshape(windows, per).max(axis=1))
+                window_vars[m].extend(series[: windows * per].reshape(windows, per).var(axis=1))
         count = records * n
         for m in MAGNITUDE_METRICS:
             mean = sums[m][0] / count
@@ -385,6 +399,7 @@ class SpectralResponse:
             table.loc[m] = {
                 "mean": mean,
                 "rms": math.sqrt(max(sums[m][1] / count - mean**2, 0.0)),
+                "rms_windowed": math.sqrt(float(np.mean(window_vars[m]))),
                 "expected_max": float(highs.mean()),
                 "max_standard_error": float(highs.std(ddof=1) / math.sqrt(highs.size)),
                 "max_method": "synthesis",

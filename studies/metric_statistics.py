@@ -11,8 +11,10 @@ the square root of the mean of their variances with its 95 % interval, their max
 seeds' scatter; 10 seeds), and the verdicts by the Monte Carlo study's own rule
 (:func:`arecibo_casadi.studies.monte_carlo._verdict`: agrees within 5 % on the rms and 10 % on the maximum's
 excursion above the spectral mean where the interval is narrower than the tolerance, differs where the spectral
-value is outside the tolerance around the whole interval, else undecided). No paired estimate here: the linear twin
-the seeds carry covers the centre, the angles and the chains' forces only (`wind_statistics.md` uses it there).
+value is outside the tolerance around the whole interval, else undecided), from the seeds alone and paired: each
+seed carries the linear twin of every metric (the same gusts through the linearised model), and the nonlinear
+statistic is estimated as the spectral value (windowed as a run reports it) plus the seeds' mean
+nonlinear-minus-twin difference (the Monte Carlo study's control variate, `monte_carlo._paired`).
 The file reads the committed seeds; the spectral side is computed by the committed code.
 """
 
@@ -39,64 +41,38 @@ HEADLINE = (
 )
 
 
-def windowed_magnitude_rms(res, output_step_s: float, records: int = 16, windows: int = 4, seed: int = 0) -> dict:
-    """The magnitudes' rms as a run defines it (eq. 6.9: about the run's own mean over its duration): the same joint
-    Gaussian synthesis of the raw rows as :meth:`~arecibo_casadi.spectral.SpectralResponse.metrics` (its records,
-    windows and seed), each window's variance about its own mean, the square root of their mean. A restatement of
-    that method's synthesis (it reports the rms about the stationary mean): a change there must be carried here."""
-    import math
+def line_grid_rms(res, record_s: float, window_s: float, step_s: float) -> dict:
+    """The rms that runs on the Monte Carlo's own gusts have in expectation over their seeds: a gust series of
+    ``record_s`` (:meth:`~arecibo_casadi.model.wind.Turbulence.series`) puts its variance on a fixed grid of lines
+    (df = 1 / (n h), the same for every seed; only the phases are the seed's), so the linear response's variance
+    is the sum over the lines, sum_j sum_k |H_yk(f_j)|^2 var_kj, not the spectral integral where a resonance is
+    narrower than the lines' spacing; taken as a window of ``window_s`` sampled every ``step_s`` reports it (the
+    Fejer kernel at each line). For the outputs of the spectral response (metric name -> rms)."""
+    from arecibo_casadi.model.wind import Turbulence
+    from arecibo_casadi.spectral import transfer
 
-    from arecibo_casadi.equilibrium import solve_equilibrium
-    from arecibo_casadi.model.assemble import structure_of
-    from arecibo_casadi.spectral import (
-        MAGNITUDE_METRICS,
-        _linear_metrics,
-        _magnitudes,
-        _row_slices,
-        metric_linearisation,
-        transfer,
-    )
-
-    cfg = res.config
-    state, w, p, V = res.linear_point
-    y0, C, D = (np.asarray(m) for m in metric_linearisation(structure_of(cfg))(state, w, p))
-    y0 = y0.ravel()
-    lam, _, right, _ = res.modal_form
-    left, Dg = C @ V, D @ res.wind.axes().T
-    reference = solve_equilibrium(cfg)
-    _, L, c, util = _linear_metrics(cfg, reference, y0.size)
-    per = int(round(res.duration_s / output_step_s))
-    n = windows * per
-    k = np.arange(n // 2 + 1)
-    f = res.frequencies_hz
-    edges = np.clip((k[:, None] + np.array([-0.5, 0.5])[None, :]) / (n * output_step_s), 0.0, None)
-    var = np.empty((3, k.size))
-    for j in range(3):
-        spectrum = res.gust_spectra[j]
-        cumulative = np.concatenate([[0.0], np.cumsum(0.5 * (spectrum[1:] + spectrum[:-1]) * np.diff(f))])
-        var[j] = np.diff(np.interp(edges, f, cumulative, left=0.0, right=cumulative[-1]), axis=1)[:, 0]
-    var[:, 0] = 0.0
-    live = np.flatnonzero(var.max(axis=0) > 0)
-    H = transfer(lam, left, right, Dg, k[live] / (n * output_step_s))
-    amplitude = np.sqrt(2.0 * var[:, live]) * (n / 2.0)
-    rng = np.random.default_rng(seed)
-    rows = _row_slices(cfg)
-    variances = {m: [] for m in MAGNITUDE_METRICS}
-    for _ in range(records):
-        phases = np.exp(2j * math.pi * rng.random((3, live.size)))
-        lines = np.zeros((y0.size, k.size), dtype=complex)
-        lines[:, live] = np.einsum("fyk,kf->yf", H, amplitude * phases)
-        raw = y0[:, None] + np.fft.irfft(lines, n=n, axis=1)
-        for m, series in _magnitudes(raw, rows, reference, L[util] @ raw + c[util][:, None]).items():
-            variances[m].extend(series.reshape(windows, per).var(axis=1))
-    return {m: float(np.sqrt(np.mean(v))) for m, v in variances.items()}
+    turb = Turbulence(intensity=res.turbulence.intensity, synthesis="series").resolved(record_s)
+    f, edges, _ = turb.series_frequencies()
+    var = turb.bin_variances(res.wind, edges)  # (3, lines), along the wind's axes as H takes them
+    H = transfer(*res.modal_form, f)  # (lines, outputs, 3)
+    per = int(round(window_s / step_s))
+    fejer = (np.sin(np.pi * f * per * step_s) / (per * np.sin(np.pi * f * step_s))) ** 2
+    total = np.einsum("fyk,kf->y", np.abs(H) ** 2, var * (1.0 - fejer)[None, :])
+    names = {"cm_along_m": "cm_x_m", "cm_across_m": "cm_y_m"}
+    out = {}
+    for i, name in enumerate(res.outputs):
+        metric = names.get(name, name)
+        if metric.startswith("tower_top_force_"):
+            metric = "tower_top_tension_" + metric[len("tower_top_force_") :]
+        out[metric] = float(np.sqrt(total[i]))
+    return out
 
 
 def compute(seeds_csv: Path) -> dict:
     from arecibo_casadi.config.presets import get_preset
     from arecibo_casadi.model.wind import SteadyWind, Turbulence
     from arecibo_casadi.spectral import spectral_response
-    from arecibo_casadi.studies.monte_carlo import MAX_TOLERANCE, RMS_TOLERANCE, _mean_interval, _verdict
+    from arecibo_casadi.studies.monte_carlo import MAX_TOLERANCE, RMS_TOLERANCE, _mean_interval, _paired, _verdict
 
     t0 = time.perf_counter()
     seeds = pd.read_csv(seeds_csv, keep_default_na=False, na_values=[""])
@@ -112,15 +88,22 @@ def compute(seeds_csv: Path) -> dict:
             duration_s=duration,
         )
         table = res.metrics(step)
-        windowed = windowed_magnitude_rms(res, step)
+        grid = line_grid_rms(res, float(grp.duration_s.iloc[0]), duration, step)
         for metric, spec in table.iterrows():
             if f"{metric}_rms" not in grp:
                 continue
-            v_mean, v_half = _mean_interval(grp[f"{metric}_rms"].to_numpy(float) ** 2)
+            var = grp[f"{metric}_rms"].to_numpy(float) ** 2
+            maxima = grp[f"{metric}_max"].to_numpy(float)
+            v_mean, v_half = _mean_interval(var)
             mc_rms = float(np.sqrt(v_mean))
             lo, hi = float(np.sqrt(max(v_mean - v_half, 0.0))), float(np.sqrt(v_mean + v_half))
-            m_mean, m_half = _mean_interval(grp[f"{metric}_max"].to_numpy(float))
+            m_mean, m_half = _mean_interval(maxima)
             spec_exc, mc_exc = float(spec.expected_max - spec["mean"]), m_mean - float(spec["mean"])
+            windowed = float(spec.rms_windowed)
+            se = float(spec.max_standard_error) if np.isfinite(spec.max_standard_error) else 0.0
+            # the control variate (the Monte Carlo study's): the spectral value, as a run of this length reports it,
+            # plus the seeds' mean nonlinear-minus-twin difference, its interval the difference's
+            paired = _paired(grp, metric, var, maxima, windowed, spec_exc, se)
             rows.append(
                 {
                     "preset": preset,
@@ -130,18 +113,37 @@ def compute(seeds_csv: Path) -> dict:
                     "treatment": spec.treatment,
                     "seeds": len(grp),
                     "spectral_rms": float(spec.rms),
+                    "spectral_rms_windowed": windowed,
                     "mc_rms": mc_rms,
                     "mc_rms_lo": lo,
                     "mc_rms_hi": hi,
                     "rms_verdict": _verdict(float(spec.rms), mc_rms, lo, hi, RMS_TOLERANCE),
-                    # a magnitude's rms about each window's own mean, as a run's (the candidate tested)
-                    "spectral_rms_windowed": windowed.get(metric, np.nan),
-                    "rms_verdict_windowed": _verdict(windowed[metric], mc_rms, lo, hi, RMS_TOLERANCE)
-                    if metric in windowed
+                    "rms_verdict_windowed": _verdict(windowed, mc_rms, lo, hi, RMS_TOLERANCE),
+                    **paired,
+                    "rms_verdict_paired": _verdict(
+                        windowed, paired["paired_rms"], paired["paired_rms_lo"], paired["paired_rms_hi"], RMS_TOLERANCE
+                    ),
+                    # the linear paths against each other: the twin's rms (seed mean) and the spectral one
+                    "twin_rms_verdict": _verdict(
+                        windowed, paired["twin_rms"], paired["twin_rms_lo"], paired["twin_rms_hi"], RMS_TOLERANCE
+                    ),
+                    # the runs' own line grid's expectation (the cause the twin check tests), where computed
+                    "grid_rms": grid.get(metric, np.nan),
+                    "twin_grid_verdict": _verdict(
+                        grid[metric], paired["twin_rms"], paired["twin_rms_lo"], paired["twin_rms_hi"], RMS_TOLERANCE
+                    )
+                    if metric in grid
                     else "",
                     "spectral_max_excursion": spec_exc,
                     "mc_max_excursion": mc_exc,
                     "max_verdict": _verdict(spec_exc, mc_exc, mc_exc - m_half, mc_exc + m_half, MAX_TOLERANCE),
+                    "max_verdict_paired": _verdict(
+                        spec_exc,
+                        paired["paired_max_excursion"],
+                        paired["paired_max_lo"],
+                        paired["paired_max_hi"],
+                        MAX_TOLERANCE,
+                    ),
                 }
             )
     return {"table": pd.DataFrame(rows), "wall_s": time.perf_counter() - t0}
@@ -152,9 +154,9 @@ def _counts(t: pd.DataFrame, column: str) -> str:
     return ", ".join(f"{k} {int(c.get(k, 0))}" for k in ("agrees", "differs", "undecided"))
 
 
-def _spread(mag: pd.DataFrame) -> str:
-    drop = 1.0 - mag.spectral_rms_windowed / mag.spectral_rms
-    return f"{100 * drop.min():.1f} to {100 * drop.max():.1f} %"
+def _decided(t: pd.DataFrame, column: str) -> tuple[int, int]:
+    """(pairs decided: agrees or differs, pairs)."""
+    return int(t[column].isin(["agrees", "differs"]).sum()), len(t)
 
 
 def present(res: dict, out: Path) -> Path:
@@ -164,40 +166,108 @@ def present(res: dict, out: Path) -> Path:
     t = res["table"]
     t.to_csv(out / "metric_statistics.csv", index=False)
     head = t[t.metric.isin(HEADLINE)]
-    mag = t[t.treatment.str.startswith("magnitude")]
+    rms_done, n = _decided(t, "rms_verdict_paired")
+    max_done, _ = _decided(t, "max_verdict_paired")
+    twin_ok = int((t.twin_rms_verdict == "agrees").sum())
+    grid = t[t.twin_grid_verdict != ""]
+    differs = t[t.rms_verdict_paired == "differs"]
+    effect = (t.paired_rms / t.spectral_rms_windowed - 1.0) * 100.0
+    goal_rms, goal_max = 0.95, 0.90
     lines = [
-        "# Every metric of a run: spectral against the Monte Carlo's seeds (issue 37 item 6 in part)",
+        "# Every metric of a run: spectral against the Monte Carlo's seeds (issue 37 item 6)",
         "",
         "Method: the script's docstring (`studies/metric_statistics.py`). Criteria: the rms within "
         f"{100 * RMS_TOLERANCE:g} %, the maximum's excursion within {100 * MAX_TOLERANCE:g} % (the Monte Carlo study's "
-        "own rule and tolerances).",
+        "own rule and tolerances: agrees where the estimate's interval is inside the tolerance, differs where the "
+        "spectral value is outside the tolerance around the whole interval, else undecided).",
         "",
-        f"All {len(t)} (case, metric) pairs: rms {_counts(t, 'rms_verdict')}; maxima {_counts(t, 'max_verdict')}. "
-        f"Of them, the thesis's and the feed's metrics ({len(head)} pairs): rms {_counts(head, 'rms_verdict')}; maxima "
-        f"{_counts(head, 'max_verdict')}. By treatment:",
+        f"**Paired (the control variate)**, all {n} (case, metric) pairs: rms {_counts(t, 'rms_verdict_paired')} "
+        f"({rms_done} of {n} decided, {100 * rms_done / n:.1f} %; issue 37's goal {100 * goal_rms:g} %: "
+        f"{'met' if rms_done >= goal_rms * n else 'missed'}); maxima {_counts(t, 'max_verdict_paired')} ({max_done} "
+        f"of {n} decided, {100 * max_done / n:.1f} %; goal {100 * goal_max:g} %: "
+        f"{'met' if max_done >= goal_max * n else 'missed'}). The thesis's and the feed's metrics ({len(head)} "
+        f"pairs): rms {_counts(head, 'rms_verdict_paired')}; maxima {_counts(head, 'max_verdict_paired')}.",
+        "",
+        "The paired estimate of a statistic is the spectral value as a run of this length reports it "
+        "(`spectral_rms_windowed`: about the window's own mean, eq. 6.9; for a linear metric the variance less the "
+        "window mean's through the Fejer kernel, for a magnitude the synthesis window by window) plus the seeds' "
+        "mean difference between the nonlinear run and its linear twin (the same gusts through the linearisation, "
+        "every metric of the table: `spectral.linear_twin`), with the difference's 95 % interval. The twin shares the "
+        "seeds' scatter, so the interval is the nonlinear terms' alone: a verdict here is whether the nonlinear model "
+        f"departs from its linearisation by more than the tolerance. Where it does ({len(differs)} rms pairs), that "
+        "is the cause, measured seed by seed, not inferred: the nonlinear effect on the rms, paired over the "
+        f"seeds, spans {effect.min():+.1f} to {effect.max():+.1f} % over every pair.",
+        "",
+        f"Check of the two linear paths: the twin's own rms (the seeds' mean) agrees with the spectral windowed rms "
+        f"for {twin_ok} of {n} pairs ({_counts(t, 'twin_rms_verdict')}; the twin's interval is the seeds' scatter). "
+        "A cause tested: every seed's gust series puts its variance on the same grid of lines (df = 1 / (n h), only "
+        "the phases are the seed's), so the runs' expected variance is the sum over those lines, not the spectral "
+        "integral, where a resonance is narrower than their spacing (`line_grid_rms`, windowed as a run reports "
+        f"it). Against that sum the twin's rms: {_counts(grid, 'twin_grid_verdict')} of the {len(grid)} pairs "
+        "where it is computed (the spectral response's own outputs: the centre, the angles, the tower-top forces), "
+        "against the spectral windowed rms on the same pairs: "
+        f"{_counts(grid, 'twin_rms_verdict')}. The paired estimate does not carry the grid: the twin and the "
+        "nonlinear run share it, and their difference is added to the spectral value.",
+        "",
+        f"**The seeds alone** (no pairing): rms against the stationary spectral rms {_counts(t, 'rms_verdict')}, "
+        f"against the windowed {_counts(t, 'rms_verdict_windowed')}; maxima {_counts(t, 'max_verdict')}.",
+        "",
+        "By treatment (paired):",
         "",
         markdown_table(
             t.groupby("treatment")
             .agg(
                 pairs=("metric", "size"),
-                rms_agrees=("rms_verdict", lambda v: int((v == "agrees").sum())),
-                rms_differs=("rms_verdict", lambda v: int((v == "differs").sum())),
-                max_agrees=("max_verdict", lambda v: int((v == "agrees").sum())),
-                max_differs=("max_verdict", lambda v: int((v == "differs").sum())),
+                rms_agrees=("rms_verdict_paired", lambda v: int((v == "agrees").sum())),
+                rms_differs=("rms_verdict_paired", lambda v: int((v == "differs").sum())),
+                max_agrees=("max_verdict_paired", lambda v: int((v == "agrees").sum())),
+                max_differs=("max_verdict_paired", lambda v: int((v == "differs").sum())),
             )
             .reset_index(),
             ".4g",
         ),
         "",
-        "With 10 seeds most pairs stay undecided (the seeds' interval is wider than the tolerance); a 'differs' has no "
-        "tested cause here but one: the spectral table's rms of a magnitude is about its stationary mean (pooled over "
-        "its synthesised records), a run's about its own mean over the run (eq. 6.9), and a magnitude's envelope "
-        "varies over times comparable to the run (issue 37). The same synthesis taken window by window about each "
-        "window's mean (`spectral_rms_windowed`, as a run defines its rms) lowers the magnitudes' rms by "
-        f"{_spread(mag)}; the magnitudes' rms verdicts become: {_counts(mag, 'rms_verdict_windowed')} (against "
-        f"{_counts(mag, 'rms_verdict')}). The thesis's and the feed's metrics:",
+        "Where the paired rms differs:",
         "",
-        markdown_table(head, ".4g"),
+        markdown_table(
+            differs[
+                [
+                    "preset",
+                    "wind_speed_m_s",
+                    "turbulence_intensity",
+                    "metric",
+                    "spectral_rms_windowed",
+                    "paired_rms",
+                    "paired_rms_lo",
+                    "paired_rms_hi",
+                    "mc_rms",
+                ]
+            ],
+            ".4g",
+        ),
+        "",
+        "The thesis's and the feed's metrics:",
+        "",
+        markdown_table(
+            head[
+                [
+                    "preset",
+                    "wind_speed_m_s",
+                    "turbulence_intensity",
+                    "metric",
+                    "spectral_rms",
+                    "spectral_rms_windowed",
+                    "paired_rms",
+                    "paired_rms_lo",
+                    "paired_rms_hi",
+                    "rms_verdict_paired",
+                    "spectral_max_excursion",
+                    "paired_max_excursion",
+                    "max_verdict_paired",
+                ]
+            ],
+            ".4g",
+        ),
         "",
         f"Every pair: `metric_statistics.csv`. Wall time {res['wall_s']:.0f} s.",
         "",

@@ -364,6 +364,13 @@ MUTATIONS = [
         ("tests/test_control.py",),
     ),
     (
+        "the spectral windowed rms without the window mean's variance",
+        "arecibo_casadi/spectral.py",
+        "fejer = np.where(f * dt < 1e-12, 1.0, fejer)",
+        "fejer = 0.0 * np.where(f * dt < 1e-12, 1.0, fejer)",
+        ("tests/test_spectral.py",),
+    ),
+    (
         "the MPC's corner slack on its first knot only",
         "arecibo_casadi/control/mpc.py",
         "kip * np.kron(np.ones((N, 1)), np.eye(n))",

@@ -298,3 +298,31 @@ def test_what_every_seed_shares_is_computed_once_and_keyed_by_all_it_depends_on(
     assert _modes_about(cfg, eq, WIND.vector(), 0.0) is a
     b = _modes_about(cfg, eq, WIND.vector(), 0.05)
     assert b is not a and np.max(np.abs(b[0].real - a[0].real)) > 0.01
+
+
+def test_the_windowed_rms_is_what_a_window_of_the_run_reports():
+    """The metric table's ``rms_windowed`` (the expectation of a run's rms about its own mean, eq. 6.9: the
+    variance less the window mean's, through the Fejer kernel) against an independent path: Gaussian records of the
+    platform's height synthesised from its own spectrum, each cut into windows of the run's length sampled at its
+    step, their variances about their own means averaged. A short run (5 s) where the window takes 6 % of the
+    variance: the deficit below the stationary variance is the synthesis's within a fifth of itself."""
+    res = spectral_response(ac.original(), ac.SteadyWind(speed_m_s=10.0), Turbulence(intensity=0.1), duration_s=5.0)
+    table = res.metrics(0.1)
+    stationary, windowed = table.loc["cm_z_m", "rms"], table.loc["cm_z_m", "rms_windowed"]
+    S = res.output_spectra[res.outputs.index("cm_z_m")]
+    f = res.frequencies_hz
+    dt, per, long = 0.1, 50, 2**15
+    k = np.arange(long // 2 + 1)
+    fk = k / (long * dt)
+    cumulative = np.concatenate([[0.0], np.cumsum(0.5 * (S[1:] + S[:-1]) * np.diff(f))])
+    edges = np.clip(np.column_stack([fk - 0.5 / (long * dt), fk + 0.5 / (long * dt)]), 0.0, None)
+    var = np.diff(np.interp(edges, f, cumulative, left=0.0, right=cumulative[-1]), axis=1)[:, 0]
+    rng = np.random.default_rng(5)
+    window_vars = []
+    for _ in range(48):
+        lines = np.sqrt(2.0 * var) * (long / 2.0) * np.exp(2j * math.pi * rng.random(k.size))
+        x = np.fft.irfft(lines, n=long)
+        window_vars.extend(x[: (long // per) * per].reshape(-1, per).var(axis=1))
+    deficit = 1.0 - windowed**2 / stationary**2
+    assert deficit > 0.03
+    assert 1.0 - np.mean(window_vars) / stationary**2 == pytest.approx(deficit, rel=0.2)
