@@ -184,7 +184,14 @@ class SpectralResponse:
         """Standard deviation of every output about its mean."""
         return np.sqrt(self.moment(0))
 
-    def harmonic_rms(self, turbulence: Turbulence | None = None, *, phases: bool = True) -> np.ndarray:
+    def harmonic_rms(
+        self,
+        turbulence: Turbulence | None = None,
+        *,
+        phases: bool = True,
+        window_s: float | None = None,
+        step_s: float = 0.1,
+    ) -> np.ndarray:
         """The rms of every output under the discrete gust harmonics of a run (``turbulence``, default this case's).
 
         With ``phases`` (default) the exact long-time variance of that very gust history's steady state,
@@ -192,8 +199,26 @@ class SpectralResponse:
         phase included: the components share each frequency, so their phases matter); without, its expectation over
         the phases, ``sum_jk |H_yk(f_j)|^2 var_kj``. Both differ from :attr:`rms` where the harmonics' frequency step
         is coarse against a resonance's width (a lightly damped mode falls between harmonics, or on one).
+
+        A resolved gust *series* (``synthesis="series"``) has lines too, on a grid df = 1 / (n h) that every seed
+        shares (only the phases are the seed's): its lines are taken the same way, so ``phases=False`` is what the
+        seeds of a Monte Carlo on that series have in expectation. ``window_s``: the rms a window of that length
+        sampled every ``step_s`` reports (about its own mean, eq. 6.9; each line through the Fejer kernel).
         """
         turb = self.turbulence if turbulence is None else turbulence
+        if turb.synthesis == "series":
+            f, W = turb.lines(self.wind)
+            c = self.wind.axes() @ W  # in the wind's axes, as H takes them
+            H = transfer(*self.modal_form, f)
+            y = np.einsum("fyk,kf->fy", H, c) if phases else None
+            power = 0.5 * (np.abs(y) ** 2 if phases else np.einsum("fyk,kf->fy", np.abs(H) ** 2, np.abs(c) ** 2))
+            if window_s is not None:
+                per = int(round(window_s / step_s))
+                fejer = (np.sin(math.pi * f * per * step_s) / (per * np.sin(math.pi * f * step_s))) ** 2
+                power = power * (1.0 - fejer)[:, None]
+            return np.sqrt(np.sum(power, axis=0))
+        if window_s is not None:
+            raise ConfigError("window_s", window_s, "left out for harmonics (a window of a series' lines)")
         f = turb.frequencies_hz()
         H = transfer(*self.modal_form, f)  # (n, y, 3), per m/s along, across, up
         if not phases:

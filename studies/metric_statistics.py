@@ -42,29 +42,21 @@ HEADLINE = (
 
 
 def line_grid_rms(res, record_s: float, window_s: float, step_s: float) -> dict:
-    """The rms that runs on the Monte Carlo's own gusts have in expectation over their seeds: a gust series of
-    ``record_s`` (:meth:`~arecibo_casadi.model.wind.Turbulence.series`) puts its variance on a fixed grid of lines
-    (df = 1 / (n h), the same for every seed; only the phases are the seed's), so the linear response's variance
-    is the sum over the lines, sum_j sum_k |H_yk(f_j)|^2 var_kj, not the spectral integral where a resonance is
-    narrower than the lines' spacing; taken as a window of ``window_s`` sampled every ``step_s`` reports it (the
-    Fejer kernel at each line). For the outputs of the spectral response (metric name -> rms)."""
+    """The rms that runs on the Monte Carlo's own gusts have in expectation over their seeds (metric name -> rms):
+    :meth:`~arecibo_casadi.spectral.SpectralResponse.harmonic_rms` of the runs' gust series of ``record_s``
+    (its lines on a grid every seed shares, the phases averaged), as a window of ``window_s`` sampled every
+    ``step_s`` reports it; for the outputs of the spectral response, under the runs' names."""
     from arecibo_casadi.model.wind import Turbulence
-    from arecibo_casadi.spectral import transfer
 
     turb = Turbulence(intensity=res.turbulence.intensity, synthesis="series").resolved(record_s)
-    f, edges, _ = turb.series_frequencies()
-    var = turb.bin_variances(res.wind, edges)  # (3, lines), along the wind's axes as H takes them
-    H = transfer(*res.modal_form, f)  # (lines, outputs, 3)
-    per = int(round(window_s / step_s))
-    fejer = (np.sin(np.pi * f * per * step_s) / (per * np.sin(np.pi * f * step_s))) ** 2
-    total = np.einsum("fyk,kf->y", np.abs(H) ** 2, var * (1.0 - fejer)[None, :])
+    rms = res.harmonic_rms(turb, phases=False, window_s=window_s, step_s=step_s)
     names = {"cm_along_m": "cm_x_m", "cm_across_m": "cm_y_m"}
     out = {}
     for i, name in enumerate(res.outputs):
         metric = names.get(name, name)
         if metric.startswith("tower_top_force_"):
             metric = "tower_top_tension_" + metric[len("tower_top_force_") :]
-        out[metric] = float(np.sqrt(total[i]))
+        out[metric] = float(rms[i])
     return out
 
 

@@ -326,3 +326,19 @@ def test_the_windowed_rms_is_what_a_window_of_the_run_reports():
     deficit = 1.0 - windowed**2 / stationary**2
     assert deficit > 0.03
     assert 1.0 - np.mean(window_vars) / stationary**2 == pytest.approx(deficit, rel=0.2)
+
+
+def test_a_series_lines_rms_is_its_seeds_mean_and_a_window_takes_its_share():
+    """The lines of a gust series (a grid every seed shares): the phases-averaged line sum is the mean over seeds of
+    each seed's own, within sampling; a window of the run's length reports less (the Fejer kernel at each line)."""
+    from dataclasses import replace
+
+    res = spectral_response(ac.original(), ac.SteadyWind(speed_m_s=10.0), Turbulence(intensity=0.1), duration_s=100.0)
+    turb = Turbulence(intensity=0.1, synthesis="series").resolved(100.0)
+    expected = res.harmonic_rms(turb, phases=False) ** 2
+    seeds = np.mean([res.harmonic_rms(replace(turb, seed=k)) ** 2 for k in range(60)], axis=0)
+    np.testing.assert_allclose(seeds, expected, rtol=0.12)
+    windowed = res.harmonic_rms(turb, phases=False, window_s=100.0, step_s=0.1)
+    assert np.all(windowed < np.sqrt(expected)) and np.all(windowed > 0.5 * np.sqrt(expected))
+    with pytest.raises(ConfigError, match="window_s"):
+        res.harmonic_rms(Turbulence(intensity=0.1), window_s=100.0)

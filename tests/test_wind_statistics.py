@@ -105,11 +105,13 @@ def test_the_linear_twin_is_the_spectral_path_line_by_line(short_case):
     pairs = [("cm_x_m", "cm_along_m"), ("cm_z_m", "cm_z_m"), ("psi_rad", "psi_rad")]
     pairs += [(metric, "tower_top_force_" + metric[len("tower_top_tension_") :]) for metric in forces]
     assert len(forces) == 3  # the thesis's network: one chain per tower
+    lines_rms = spec.harmonic_rms(field.turbulence)  # the series' own lines, its seed's phases
     for metric, output in pairs:
         j = spec.outputs.index(output)
         expected = math.sqrt(0.5 * np.sum(np.abs(y[:, j]) ** 2))
         x = twin[metric]
         assert np.sqrt(np.mean((x - np.mean(x)) ** 2)) == pytest.approx(expected, rel=1e-6), metric
+        assert lines_rms[j] == pytest.approx(expected, rel=1e-9), metric
     # the forces' twin sits about the steady-wind tension
     for k, metric in enumerate(forces):
         assert np.mean(twin[metric]) == pytest.approx(steady.tower_top_tension_n[k], rel=1e-2), metric

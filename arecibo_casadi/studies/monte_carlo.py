@@ -160,6 +160,12 @@ def compare(res: pd.DataFrame) -> pd.DataFrame:
         st = spec.statistics
         synth = _synthesised(preset, float(speed), float(intensity), duration, step)
         n = len(grp)
+        from arecibo_casadi.model.wind import Turbulence
+
+        # what the seeds have in expectation on their own gusts: each seed's series puts its variance on one grid of
+        # lines that every seed shares (only the phases are the seed's), seen through a window of the statistics
+        lines = Turbulence(intensity=float(intensity), synthesis="series").resolved(float(grp.duration_s.iloc[0]))
+        lines_rms = spec.harmonic_rms(lines, phases=False, window_s=duration, step_s=step)
         for metric, output in _pairs(grp, spec.outputs):
             var = grp[f"{metric}_rms"].to_numpy() ** 2
             # the process's variance: the mean of the seeds' variances; its interval from their scatter
@@ -183,6 +189,7 @@ def compare(res: pd.DataFrame) -> pd.DataFrame:
                 "seeds": n,
                 "duration_s": duration,
                 "spectral_rms": spec_rms,
+                "lines_rms": float(lines_rms[spec.outputs.index(output)]),
                 "mc_rms": mc_rms,
                 "mc_rms_lo": lo,
                 "mc_rms_hi": hi,
@@ -403,10 +410,10 @@ def present(res: pd.DataFrame, table: pd.DataFrame, out, args, t0: float) -> int
 TWIN_SLACK = 0.02
 
 
-def _twin_check(table: pd.DataFrame) -> tuple[int, int]:
-    """(outputs whose twin agrees with the spectral rms, outputs with a twin)."""
+def _twin_check(table: pd.DataFrame, column: str = "spectral_rms") -> tuple[int, int]:
+    """(outputs whose twin agrees with ``column``'s rms, outputs with a twin)."""
     t = table[np.isfinite(table.twin_rms)] if "twin_rms" in table else table.iloc[0:0]
-    ok = (t.spectral_rms >= t.twin_rms_lo * (1 - TWIN_SLACK)) & (t.spectral_rms <= t.twin_rms_hi * (1 + TWIN_SLACK))
+    ok = (t[column] >= t.twin_rms_lo * (1 - TWIN_SLACK)) & (t[column] <= t.twin_rms_hi * (1 + TWIN_SLACK))
     return int(ok.sum()), len(t)
 
 
@@ -415,6 +422,7 @@ def _comparison_lines(res: pd.DataFrame, table: pd.DataFrame, args) -> list[str]
     counts = {v: int((table.rms_verdict == v).sum()) for v in ("agrees", "differs", "undecided")}
     max_counts = {v: int((table.max_verdict == v).sum()) for v in ("agrees", "differs", "undecided")}
     twin_ok, twins = _twin_check(table)
+    lines_ok, _ = _twin_check(table, "lines_rms")
     holds = int(table.davenport_holds.sum()) if len(table) else 0
     dav = table.davenport_max_excursion / table.mc_max_excursion
     shown = table[
@@ -470,7 +478,10 @@ def _comparison_lines(res: pd.DataFrame, table: pd.DataFrame, args) -> list[str]
         f"(of {len(table)} case outputs).",
         "",
         f"Checks of the two paths: the twin's rms agrees with the spectral rms for {twin_ok} of {twins} outputs "
-        f"(the spectral value inside the twin's 95 % interval widened by {100 * TWIN_SLACK:g} %). Davenport's "
+        f"(the spectral value inside the twin's 95 % interval widened by {100 * TWIN_SLACK:g} %); with the sum over "
+        f"the lines of the runs' own gust series (`lines_rms`: a grid every seed shares, only the phases are the "
+        f"seed's, so where a resonance is narrower than the lines' spacing the seeds' expected variance is that sum, "
+        f"not the spectral integral; `SpectralResponse.harmonic_rms`) for {lines_ok} of {twins}. Davenport's "
         f"independent up-crossings hold (Vanmarcke's clump fraction >= 0.9) for {holds} of {len(table)} outputs; "
         f"his expected maxima stand at {np.nanmin(dav) if len(table) else math.nan:.3g} to "
         f"{np.nanmax(dav) if len(table) else math.nan:.3g} of the Monte Carlo's (the table's davenport column), "
