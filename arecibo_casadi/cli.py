@@ -1467,6 +1467,7 @@ def cmd_sweep(args) -> int:
         scheduler_timeout_s=args.scheduler_timeout,
         cache_dir=args.cache_dir,
         description=f"sweep {cases_path.name}",
+        batch=args.batch,
     )
     if out.suffix.lower() == ".parquet":
         result.to_parquet(out)
@@ -1975,6 +1976,12 @@ def _parser_sweep(add, sub) -> None:
         "--scheduler-timeout", type=float, metavar="S", help="wait for the scheduler (default 10; with --scheduler)"
     )
     p_sw.add_argument("--cache-dir", metavar="DIR", help="finished-case store (default ~/.cache/arecibo_casadi/cases)")
+    p_sw.add_argument(
+        "--batch",
+        type=int,
+        metavar="N",
+        help="cases per task (default: about 16 tasks per worker; a task's cases are stored as it returns)",
+    )
     p_sw.add_argument("--keep-going", action="store_true", help="exit 0 even when some cases failed")
     p_sw.set_defaults(func=cmd_sweep)
 

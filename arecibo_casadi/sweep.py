@@ -720,6 +720,7 @@ def run_sweep(
     cache_dir: str | Path | None = None,
     progress: bool = True,
     description: str = "sweep",
+    batch: int | None = None,
 ) -> pd.DataFrame:
     """Run every case of ``cases`` (rows) and return the cases joined with their results.
 
@@ -729,8 +730,15 @@ def run_sweep(
     :func:`default_cache_dir`); the result has a ``cached`` column saying which
     were reused, and ``attrs["n_failed"]`` counts the failed cases. Ctrl-C raises
     :class:`SweepInterrupted` once the pending cases are cancelled.
+
+    ``batch``: the cases one task carries (issue 37 item 5: a scheduler handed 1e5 tasks of a second each spends
+    more on the tasks than on the runs); default :func:`batch_size`, about 16 tasks per worker. A task's cases are
+    stored as the task returns: an interrupted sweep loses the cases of its unfinished tasks. The results do not
+    depend on it.
     """
     scheduler_timeout_s = _check_sweep_options(cases, workers, scheduler, scheduler_timeout_s)
+    if batch is not None and not (isinstance(batch, int) and not isinstance(batch, bool) and batch >= 1):
+        raise ConfigError("batch", batch, "an integer >= 1 (cases per task)")
     estimates = validate_cases(cases)
     cache = _store_dir(cache_dir)
     rows = cases.to_dict(orient="records")
@@ -754,22 +762,28 @@ def run_sweep(
     pool = None
     futures: list = []
     n_workers = workers if workers is not None else (os.cpu_count() or 1)
+    if client is not None:
+        n_workers = max(1, len(client.scheduler_info().get("workers", {})))
+    size = batch if batch is not None else batch_size(len(todo), n_workers)
+    tasks = [todo[a : a + size] for a in range(0, len(todo), size)]
     try:
         if todo and client is not None:
             from dask.distributed import as_completed as dask_completed
 
-            futures = client.map(run_case, [rows[i] for i in todo], pure=False)
-            index = {f.key: i for f, i in zip(futures, todo, strict=True)}
+            futures = client.map(run_cases, [[rows[i] for i in task] for task in tasks], pure=False)
+            index = {f.key: task for f, task in zip(futures, tasks, strict=True)}
             for fut in dask_completed(futures):
-                finish(index[fut.key], fut.result())
+                for i, res in zip(index[fut.key], fut.result(), strict=True):
+                    finish(i, res)
         elif todo and (n_workers == 1 or len(todo) == 1):
             for i in todo:
                 finish(i, run_case(rows[i]))
         elif todo:
-            pool = ProcessPoolExecutor(max_workers=min(n_workers, len(todo)), initializer=_worker_init)
-            pending = {pool.submit(run_case, rows[i]): i for i in todo}
+            pool = ProcessPoolExecutor(max_workers=min(n_workers, len(tasks)), initializer=_worker_init)
+            pending = {pool.submit(run_cases, [rows[i] for i in task]): task for task in tasks}
             for fut in as_completed(pending):
-                finish(pending[fut], fut.result())
+                for i, res in zip(pending[fut], fut.result(), strict=True):
+                    finish(i, res)
     except KeyboardInterrupt:
         if client is not None:
             client.cancel(futures)
@@ -791,6 +805,20 @@ def run_sweep(
     out = pd.concat([cases.reset_index(drop=True), res], axis=1)
     out.attrs["n_failed"] = int((res.error != "").sum())
     return out
+
+
+#: the tasks per worker a sweep aims at by default: enough to balance uneven cases, few enough for a scheduler
+TASKS_PER_WORKER = 16
+
+
+def batch_size(n_cases: int, n_workers: int) -> int:
+    """The cases per task by default: about :data:`TASKS_PER_WORKER` tasks per worker, at least one case each."""
+    return max(1, n_cases // (max(1, n_workers) * TASKS_PER_WORKER))
+
+
+def run_cases(rows: list[dict]) -> list[dict]:
+    """:func:`run_case` of each row in turn: one task of a sweep (``batch`` cases)."""
+    return [run_case(row) for row in rows]
 
 
 #: a sweep estimated to run longer than this says so before it starts, s
@@ -849,7 +877,9 @@ __all__ = [
     "case_key",
     "case_spec",
     "default_cache_dir",
+    "batch_size",
     "run_case",
+    "run_cases",
     "run_sweep",
     "validate_cases",
 ]

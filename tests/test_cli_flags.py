@@ -183,6 +183,7 @@ FLAGS = {
         "--scheduler-timeout": ([], "1", "output"),
         "--cache-dir": ([], "DIR", "output"),
         "--keep-going": ([], None, "output"),
+        "--batch": ([], "2", "output"),
     },
     "cache": {
         "--cache-dir": ([], "DIR", "output"),

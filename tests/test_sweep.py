@@ -411,3 +411,21 @@ def test_a_long_sweep_says_how_long_before_it_starts(capsys):
     )
     _say_how_long("mc", [20.0, 30.0], 2)
     assert capsys.readouterr().err == ""
+
+
+def test_tasks_carrying_many_cases_give_the_same_results(tmp_path):
+    """Issue 37 item 5: a sweep's tasks carry several cases each (``batch``; by default about 16 tasks per worker),
+    on local workers as on one; the results are the cases' own whatever the batch; a bad batch is refused."""
+    from arecibo_casadi.sweep import batch_size, run_sweep
+
+    rows = pd.DataFrame(
+        {"preset": ["original"] * 5, "wind_speed_m_s": [0.0, 5.0, 10.0, 15.0, 20.0], "dynamic": [False] * 5}
+    )
+    one = run_sweep(rows, workers=1, cache_dir=tmp_path / "a", progress=False)
+    batched = run_sweep(rows, workers=2, batch=2, cache_dir=tmp_path / "b", progress=False)
+    cols = [c for c in one.columns if c.startswith("static_")]
+    assert cols and (batched.error == "").all()
+    pd.testing.assert_frame_equal(one[cols], batched[cols])
+    assert batch_size(10_000, 2) == 312 and batch_size(5, 2) == 1
+    with pytest.raises(ConfigError, match="batch"):
+        run_sweep(rows, workers=2, batch=0, cache_dir=tmp_path / "c", progress=False)
