@@ -516,6 +516,7 @@ REFUSALS = {
             )
         ),
         "statistics_from": lambda a: "a failure run reports its events, not indicators" if _failure_run(a) else None,
+        "start_from": lambda a: "a failure run starts from its own equilibrium" if _failure_run(a) else None,
         "max_order": _refuse_max_order,
         "rtol": _refuse_tolerance,
         "atol": _refuse_tolerance,
@@ -992,6 +993,8 @@ def _print_indicators(summary: dict) -> None:
 def _refuse_ramp_in_mean_wind(args):
     if getattr(args, "start", None) in ("mean_wind", "stationary"):
         return f"a run from the mean wind (--start {args.start}) is at full wind from t = 0: there is no ramp"
+    if getattr(args, "start_from", None):
+        return "a run continued from a saved run (--start-from) is in its wind already: there is no ramp"
     return None
 
 
@@ -1144,7 +1147,7 @@ def cmd_simulate(args) -> int:
 
     # the flags as one request: its keywords are simulate's (RunRequest.simulate_keywords, stated once)
     request = RunRequest.from_args(args)
-    sim = simulate(config, wind, args.duration, progress=True, **request.simulate_keywords())
+    sim = simulate(config, wind, args.duration, progress=True, **request.simulate_keywords(config))
     summary = sim.summary()
     fallback = False
     if out is not None:
@@ -1746,6 +1749,12 @@ def _simulate_wind_arguments(p: argparse.ArgumentParser) -> None:
         "steady-wind equilibrium at full wind, no ramp: only the gusts' response builds up) or stationary (that "
         "equilibrium plus the linearised model's periodic response to the run's own gusts: no spin-up in the linear "
         "part); a case table's 'start'",
+    )
+    g.add_argument(
+        "--start-from",
+        metavar="DIR",
+        help="start from the last state of a saved run of the same configuration (a folder of simulate --out): a "
+        "run continued",
     )
     g.add_argument(
         "--statistics-from",

@@ -74,6 +74,8 @@ CONFIG_FLAGS = {
     "--carriage-zenith-deg": ([], "5"),
 }
 TRACK_CSV = str(Path(__file__).parent / "data" / "track.csv")
+#: the value of --start-from in the table: a saved run of the base configuration, made by the saved_run fixture
+SAVED_RUN = "<a saved run>"
 #: subcommand -> flag -> (arguments it needs besides the base, its value or None for a switch, kind)
 FLAGS = {
     "equilibrium": {
@@ -120,6 +122,7 @@ FLAGS = {
         "--max-order": (["--integrator", "cvodes-bdf"], "3", "call"),
         "--jit": (["--integrator", "rk4"], None, "call"),
         "--extra-damping": ([], "0.05", "call"),
+        "--start-from": ([], SAVED_RUN, "call"),
         "--break-cable": ([], "T3:main:1@1", "call"),
         "--cascade": ([], None, "call"),
         "--socket-slip": ([], "T3:main:1@0.5:0.2:1.0", "call"),
@@ -421,8 +424,11 @@ def test_every_flag_has_an_entry():
     "command, flag",
     [(c, f) for c, flags in FLAGS.items() for f, (_, _, kind) in flags.items() if kind == "call"],
 )
-def test_flag_reaches_the_computation(monkeypatch, command, flag):
+def test_flag_reaches_the_computation(monkeypatch, command, flag, tmp_path):
     needs, value, _ = FLAGS[command][flag]
+    if value == SAVED_RUN:  # a run of the base configuration, saved, for the run to start from
+        assert cli.main(["simulate", "--duration", "1", "--out", str(tmp_path / "saved")]) == 0
+        value = str(tmp_path / "saved")
     base = _argv(BASE[command], needs)
     given = _argv(base, [flag] + ([] if value is None else [value]))
     assert _record(monkeypatch, command, given) != _record(monkeypatch, command, base), f"{command} {flag}"

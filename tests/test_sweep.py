@@ -429,3 +429,39 @@ def test_tasks_carrying_many_cases_give_the_same_results(tmp_path):
     assert batch_size(10_000, 2) == 312 and batch_size(5, 2) == 1
     with pytest.raises(ConfigError, match="batch"):
         run_sweep(rows, workers=2, batch=0, cache_dir=tmp_path / "c", progress=False)
+
+
+def test_a_run_continues_a_saved_run_from_its_last_state(tmp_path, capsys):
+    """Issue 34 item 1: ``start.from_run`` / ``--start-from DIR``: a run starts from a saved run's last state (no
+    ramp: it is in its wind already). 6 s then 4 s from its end is the 10 s run within the integrator's tolerance;
+    the continued run's first state is the saved one's last to the bit; a saved run of another configuration is
+    refused, naming the field, as is a ramp flag beside it."""
+    import json
+
+    import numpy as np
+
+    from arecibo_casadi import original
+    from arecibo_casadi.cli import main
+    from arecibo_casadi.simulate.request import RunRequest
+    from arecibo_casadi.simulate.result import load_simulation
+
+    base = ["simulate", "--elements", "3", "--wind-speed", "10", "--integrator", "cvodes-bdf"]
+    assert main([*base, "--duration", "6", "--out", str(tmp_path / "first"), "--json"]) == 0
+    capsys.readouterr()
+    then_argv = ["--duration", "4", "--start-from", str(tmp_path / "first"), "--out", str(tmp_path / "then")]
+    assert main([*base, *then_argv]) == 0
+    capsys.readouterr()
+    first, then = load_simulation(tmp_path / "first"), load_simulation(tmp_path / "then")
+    np.testing.assert_array_equal(then.states[:, 0], first.final_state)
+    whole = RunRequest(duration_s=10.0, wind_speed_m_s=10.0, integrator="cvodes-bdf")
+    whole = whole.run(original().replace(n_elements=3))
+    n = whole.states.shape[0] // 2  # the positions
+    assert np.max(np.abs(then.final_state[:n] - whole.final_state[:n])) < 1e-5
+    assert then.wind.ramp is None
+    assert main(["simulate", "--elements", "4", "--duration", "2", "--start-from", str(tmp_path / "first")]) == 2
+    assert "start.from_run" in capsys.readouterr().err
+    assert main([*base, "--duration", "2", "--ramp-end", "1.5", "--start-from", str(tmp_path / "first")]) == 2
+    assert "--ramp-end" in capsys.readouterr().err
+    path = RunRequest(duration_s=2.0, start_from=str(tmp_path / "first")).write(tmp_path / "run.toml")
+    again = RunRequest.read(path)
+    assert again.start_from == str(tmp_path / "first") and json.dumps(again.to_mapping())

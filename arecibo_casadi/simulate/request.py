@@ -7,8 +7,10 @@ turns a file into the very flags it names (so every refusal of a flag is the fil
 command line beside the file's is refused as given twice), ``--save-run FILE`` writes the flags given as a file,
 and :meth:`RunRequest.run` calls :func:`~arecibo_casadi.simulate.simulate` with the same values.
 
-Not yet in a request: the failure runs' events (breaks, slips, the cascade) and the start from a given state
-(``simulate`` keywords); a file naming one is refused with the names it may hold.
+A given start is a saved run's last state (``start.from_run``: a folder of ``arecibo simulate --out``, of the
+same configuration), so a run continues another. Not yet in a request: the failure runs' events (breaks, slips,
+the cascade) and a state given as numbers (``simulate(x0=...)``); a file naming one is refused with the names it
+may hold.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ RUN_FIELDS: dict[str, tuple[str, str, type]] = {
     "duration_s": ("duration_s", "--duration", float),
     "output_step_s": ("output_step_s", "--output-step", float),
     "start": ("start", "--start", str),
+    "start.from_run": ("start_from", "--start-from", str),
     "statistics_from_s": ("statistics_from_s", "--statistics-from", float),
     "wind.speed_m_s": ("wind_speed_m_s", "--wind-speed", float),
     "wind.direction_deg": ("wind_direction_deg", "--wind-direction", float),
@@ -68,6 +71,8 @@ class RunRequest:
     duration_s: float = 70.0
     output_step_s: float = 0.1
     start: str | None = None
+    #: a saved run's folder (``arecibo simulate --out``) whose last state this run starts from
+    start_from: str | None = None
     statistics_from_s: float | None = None
     wind_speed_m_s: float = 0.0
     wind_direction_deg: float = 0.0
@@ -185,12 +190,13 @@ class RunRequest:
     # ------------------------------------------------------------------ the run
     def wind_field(self):
         """The :class:`~arecibo_casadi.model.wind.WindField`: the ramp (thesis: 0.1 s to 1.1 s) on a run from rest
-        in wind, the gusts where an intensity is given."""
+        in wind (not on one continued from a saved run), the gusts where an intensity is given."""
         from arecibo_casadi.model.wind import Ramp, SteadyWind, Turbulence, WindField
 
         mean = SteadyWind(speed_m_s=self.wind_speed_m_s, direction_deg=self.wind_direction_deg)
         ramp = None
-        if self.ramp and mean.speed_m_s > 0 and self.start in (None, "rest"):
+        # a run continued from a saved state is in its wind already: no ramp
+        if self.ramp and mean.speed_m_s > 0 and self.start in (None, "rest") and self.start_from is None:
             ramp = Ramp(
                 start_s=0.1 if self.ramp_start_s is None else self.ramp_start_s,
                 end_s=1.1 if self.ramp_end_s is None else self.ramp_end_s,
@@ -212,11 +218,28 @@ class RunRequest:
         (``keywords``: the function's own, such as ``progress`` or ``reference``)."""
         from arecibo_casadi.simulate import simulate
 
-        return simulate(config, self.wind_field(), self.duration_s, **self.simulate_keywords(), **keywords)
+        return simulate(config, self.wind_field(), self.duration_s, **self.simulate_keywords(config), **keywords)
 
-    def simulate_keywords(self) -> dict:
+    def start_state(self, config):
+        """The saved run's last state (``start_from``), refused unless that run is of ``config``; None without."""
+        if self.start_from is None:
+            return None
+        from arecibo_casadi.simulate.result import load_simulation
+
+        saved = load_simulation(self.start_from)
+        if saved.config != config:
+            raise ConfigError(
+                "start.from_run",
+                self.start_from,
+                f"a saved run of this configuration (that run's config {saved.config.fingerprint()}, this one's "
+                f"{config.fingerprint()})",
+            )
+        return saved.final_state
+
+    def simulate_keywords(self, config=None) -> dict:
         """The keywords of :func:`~arecibo_casadi.simulate.simulate` this request sets (the wind and the duration
-        apart): the solver's, the start's, the statistics window's and the operation's."""
+        apart): the solver's, the start's, the statistics window's and the operation's; a saved run's last state
+        (``start_from``) read and checked against ``config``."""
         from arecibo_casadi.simulate.integrators import DEFAULT_INTEGRATOR
 
         out = {
@@ -233,6 +256,10 @@ class RunRequest:
             "statistics_from_s": 0.0 if self.statistics_from_s is None else self.statistics_from_s,
             "extra_damping_per_s": 0.0 if self.extra_damping_per_s is None else self.extra_damping_per_s,
         }
+        if self.start_from is not None:
+            if config is None:
+                raise ValueError("a request that starts from a saved run needs the configuration it runs")
+            out["x0"] = self.start_state(config)
         if self.track is not None:
             from arecibo_casadi.control.track import Track
 
