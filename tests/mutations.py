@@ -310,8 +310,8 @@ MUTATIONS = [
     (
         "the MPC's tiedown floor per cable again",
         "arecibo_casadi/control/mpc.py",
-        "lo = np.full(n, inputs.jacks.min_tension_n + self.tension_margin_n)",
-        "lo = np.full(n, inputs.jacks.min_tension_n + self.tension_margin_n) * self.counts",
+        '"lo": np.tile(np.full(n, jacks.min_tension_n + self.tension_margin_n), N),',
+        '"lo": np.tile(np.full(n, jacks.min_tension_n + self.tension_margin_n) * self.counts, N),',
         ("tests/test_control.py",),
     ),
     (
