@@ -324,8 +324,8 @@ MUTATIONS = [
     (
         "the estimator's load-cell mean as one reading",
         "arecibo_casadi/control/estimator.py",
-        "R += [s.load_cell_sigma_n**2 / len(loads)] * n",
-        "R += [s.load_cell_sigma_n**2] * n",
+        'channels.append(("load", self.H_load, s.load_cell_sigma_n**2 / len(loads), np.mean(loads, axis=0)))',
+        'channels.append(("load", self.H_load, s.load_cell_sigma_n**2, np.mean(loads, axis=0)))',
         ("tests/test_estimator.py",),
     ),
     (
