@@ -1,0 +1,116 @@
+"""Benchmark: what a turbulent run of the as-built network costs against the thesis's network, and where it goes
+(issue 37 item 5: "the as-built network's turbulent runs within 4x of the thesis's network per simulated second;
+profile first"), side by side in one run.
+
+Both networks (``original``: 3 chains and 84 states at 5 elements; ``upgraded_as_built``: every real cable and the
+tiedowns) run the same case: 10 m/s, a gust series of intensity 0.1 and seed 1, started stationary, ``--duration``
+seconds with the default integrator (radau5-adaptive, compiled), ``--rounds`` rounds interleaved after one untimed
+run each (the kernels compiled or loaded). Reported per network: the median wall time per simulated second and the
+integrator's counters (steps, rejected steps, Newton matrices factorised, Newton iterations, right-hand sides), and
+their ratios as built over the thesis's: how much is more steps, how much more work per step.
+
+    python benchmarks/bench_network_cost.py
+    python benchmarks/bench_network_cost.py --duration 300 --rounds 3 --out docs/results/benchmark_network_cost.md
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from pathlib import Path
+
+from arecibo_casadi.report.folders import write_report
+
+NETWORKS = ("original", "upgraded_as_built")
+COUNTERS = ("n_steps", "n_error_test_failures", "n_lin_setups", "newton_iterations", "n_rhs_evals")
+#: issue 37's goal: the as-built network within this many times the thesis's per simulated second
+GOAL_RATIO = 4.0
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--duration", type=float, default=300.0, help="simulated seconds per run (default 300)")
+    ap.add_argument("--rounds", type=int, default=3, help="timed rounds per network, interleaved (default 3)")
+    ap.add_argument("--out", default=None, help="also write the report as markdown to this file")
+    args = ap.parse_args(argv)
+    if args.rounds < 1:
+        ap.error("--rounds must be at least 1")
+    if not args.duration >= 10.0:
+        ap.error("--duration must be at least 10 s")
+    if args.out is None:
+        return _run(args)
+    out = Path(args.out)
+    return write_report(out.parent, out.stem, "benchmarks/bench_network_cost.py", argv, lambda: _run(args))
+
+
+def _run(args) -> int:
+    import arecibo_casadi as ac
+    from arecibo_casadi.config.presets import get_preset
+    from arecibo_casadi.model.wind import SteadyWind, Turbulence, WindField
+
+    wind = WindField(
+        mean=SteadyWind(speed_m_s=10.0), ramp=None, turbulence=Turbulence(intensity=0.1, seed=1, synthesis="series")
+    )
+    configs = {name: get_preset(name) for name in NETWORKS}
+    for cfg in configs.values():
+        ac.simulate(cfg, wind, 10.0, start="stationary")  # the kernels and the lines, not timed
+    walls = {name: [] for name in NETWORKS}
+    stats, states = {}, {}
+    for _ in range(args.rounds):
+        for name, cfg in configs.items():
+            t = time.perf_counter()
+            run = ac.simulate(cfg, wind, args.duration, start="stationary")
+            walls[name].append(time.perf_counter() - t)
+            stats[name], states[name] = run.stats, run.states.shape[0]
+    per_s = {name: statistics.median(w) / args.duration for name, w in walls.items()}
+    a, b = NETWORKS
+    rows = []
+    for name in NETWORKS:
+        s = stats[name]
+        rows.append(
+            [name, states[name], 1e3 * per_s[name]]
+            + [s[c] for c in COUNTERS]
+            + [1e6 * statistics.median(walls[name]) / s["n_steps"], s["n_lin_setups"] / s["n_steps"]]
+        )
+    ratio = per_s[b] / per_s[a]
+    counter_ratios = {c: stats[b][c] / stats[a][c] for c in COUNTERS if stats[a][c]}
+    per_step = rows[1][-2] / rows[0][-2]
+    head = (
+        f"10 m/s, gust series I = 0.1 (seed 1), stationary start, {args.duration:g} s, radau5-adaptive compiled; "
+        f"{args.rounds} rounds interleaved"
+    )
+    names = ["network", "states", "wall ms per simulated s", *COUNTERS, "wall us per step", "factorisations per step"]
+    print(head)
+    print(" | ".join(names))
+    for r in rows:
+        print(" | ".join(f"{v:.4g}" if isinstance(v, float) else str(v) for v in r))
+    verdict = "met" if ratio <= GOAL_RATIO else "missed"
+    line = (
+        f"as built over the thesis's network per simulated second: {ratio:.2f} (goal at most {GOAL_RATIO:g}: "
+        f"{verdict}); steps {counter_ratios.get('n_steps', float('nan')):.2f}, factorisations "
+        f"{counter_ratios.get('n_lin_setups', float('nan')):.2f}, Newton iterations "
+        f"{counter_ratios.get('newton_iterations', float('nan')):.2f}, wall per step {per_step:.2f}"
+    )
+    print(line)
+    if args.out:
+        md = [
+            "# Benchmark: a turbulent run of the as-built network against the thesis's network",
+            "",
+            f"Generated by `python benchmarks/bench_network_cost.py --duration {args.duration:g} --rounds "
+            f"{args.rounds} --out {args.out}`. {head}. Machine: 2 shared cores; the ratios are measured side by side "
+            "in the same rounds.",
+            "",
+            "| " + " | ".join(names) + " |",
+            "|" + "---|" * len(names),
+            *["| " + " | ".join(f"{v:.4g}" if isinstance(v, float) else str(v) for v in r) + " |" for r in rows],
+            "",
+            line[0].upper() + line[1:] + ".",
+            "",
+        ]
+        Path(args.out).write_text("\n".join(md))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
