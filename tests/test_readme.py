@@ -38,6 +38,7 @@ ENTRY_POINTS = [
 NEEDS = {
     "arecibo config show --config run/summary.json": "reads the summary.json that the turbulent run line writes",
     "arecibo sweep cases.csv": "reads the user's own case table",
+    "arecibo simulate --wind-speed 10 --duration 600 --start-from first/": "reads the run the line above it saves",
     "arecibo study sensitivity --scheduler": "needs the Dask scheduler that the lines above it start",
     "arecibo simulate --run run.toml": "reads the run request that the --save-run line above it writes",
 }
