@@ -371,6 +371,13 @@ MUTATIONS = [
         ("tests/test_spectral.py",),
     ),
     (
+        "the estimator's covariance matching never raises a channel's variance",
+        "arecibo_casadi/control/estimator.py",
+        "            self.extra_variance[channel] = max(0.0, float(np.mean(squares - expect)))",
+        "            self.extra_variance[channel] = 0.0",
+        ("tests/test_estimator.py",),
+    ),
+    (
         "the MPC's corner slack on its first knot only",
         "arecibo_casadi/control/mpc.py",
         "kip * np.kron(np.ones((N, 1)), np.eye(n))",
