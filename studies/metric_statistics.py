@@ -45,7 +45,8 @@ def line_grid_rms(res, record_s: float, window_s: float, step_s: float) -> dict:
     """The rms that runs on the Monte Carlo's own gusts have in expectation over their seeds (metric name -> rms):
     :meth:`~arecibo_casadi.spectral.SpectralResponse.harmonic_rms` of the runs' gust series of ``record_s``
     (its lines on a grid every seed shares, the phases averaged), as a window of ``window_s`` sampled every
-    ``step_s`` reports it; for the outputs of the spectral response, under the runs' names."""
+    ``step_s`` reports it; for the outputs of the spectral response, under the runs' names (the tiedowns' too,
+    which the Monte Carlo study's own pairs leave out)."""
     from arecibo_casadi.model.wind import Turbulence
 
     turb = Turbulence(intensity=res.turbulence.intensity, synthesis="series").resolved(record_s)
@@ -163,6 +164,9 @@ def present(res: dict, out: Path) -> Path:
     twin_ok = int((t.twin_rms_verdict == "agrees").sum())
     grid = t[t.twin_grid_verdict != ""]
     differs = t[t.rms_verdict_paired == "differs"]
+    undecided = t[t.rms_verdict_paired == "undecided"]
+    half = 100.0 * (undecided.paired_rms_hi - undecided.paired_rms_lo) / 2.0 / undecided.paired_rms
+    by_intensity = ", ".join(f"{k:g}: {v}" for k, v in undecided.groupby("turbulence_intensity").size().items())
     effect = (t.paired_rms / t.spectral_rms_windowed - 1.0) * 100.0
     goal_rms, goal_max = 0.95, 0.90
     lines = [
@@ -188,7 +192,14 @@ def present(res: dict, out: Path) -> Path:
         "seeds' scatter, so the interval is the nonlinear terms' alone: a verdict here is whether the nonlinear model "
         f"departs from its linearisation by more than the tolerance. Where it does ({len(differs)} rms pairs), that "
         "is the cause, measured seed by seed, not inferred: the nonlinear effect on the rms, paired over the "
-        f"seeds, spans {effect.min():+.1f} to {effect.max():+.1f} % over every pair.",
+        f"seeds, spans {effect.min():+.1f} to {effect.max():+.1f} % over every pair. The undecided rms pairs by "
+        f"turbulence intensity: {by_intensity or 'none'}; their paired intervals' half-widths "
+        + (
+            f"{half.min():.1f} to {half.max():.1f} % (median {half.median():.1f} %) of the estimate, against the "
+            f"tolerance's {100 * RMS_TOLERANCE:g} %."
+            if len(undecided)
+            else "none."
+        ),
         "",
         f"Check of the two linear paths: the twin's own rms (the seeds' mean) agrees with the spectral windowed rms "
         f"for {twin_ok} of {n} pairs ({_counts(t, 'twin_rms_verdict')}; the twin's interval is the seeds' scatter). "
@@ -196,7 +207,7 @@ def present(res: dict, out: Path) -> Path:
         "the phases are the seed's), so the runs' expected variance is the sum over those lines, not the spectral "
         "integral, where a resonance is narrower than their spacing (`line_grid_rms`, windowed as a run reports "
         f"it). Against that sum the twin's rms: {_counts(grid, 'twin_grid_verdict')} of the {len(grid)} pairs "
-        "where it is computed (the spectral response's own outputs: the centre, the angles, the tower-top forces), "
+        "where it is computed (the spectral response's own outputs: the centre, the angles, the tower-top forces and, as built, the tiedowns), "
         "against the spectral windowed rms on the same pairs: "
         f"{_counts(grid, 'twin_rms_verdict')}. The paired estimate does not carry the grid: the twin and the "
         "nonlinear run share it, and their difference is added to the spectral value.",
