@@ -314,6 +314,15 @@ def _refuse_turbulence_only(args):
     return None if _given(args, "turbulence_intensity") else "it shapes the gusts: give --turbulence-intensity"
 
 
+def _refuse_coherence_only(args):
+    """A flag of coherent gusts without them: the gusts are one for the whole structure."""
+    return _refuse_turbulence_only(args) or (
+        None
+        if getattr(args, "coherence", None) == "davenport"
+        else "the gusts are fully coherent: give --coherence davenport"
+    )
+
+
 def _refuse_turbulence(args):
     if not args.wind_speed:
         return "the intensity is sigma_u / mean speed: give --wind-speed > 0"
@@ -489,6 +498,14 @@ REFUSALS = {
         "cable_damping_law": _refuse_damping_at_rest,
     },
     "settle": {"wind_direction": _no_wind, "cable_drag_law": _no_wind},
+    "spectral": {
+        "coherence_decay": lambda a: (
+            None if a.coherence == "davenport" else "the gusts are fully coherent: give --coherence davenport"
+        ),
+        "gust_points_per_cable": lambda a: (
+            None if a.coherence == "davenport" else "the gusts are fully coherent: give --coherence davenport"
+        ),
+    },
     "modal": {"wind_direction": _no_wind, "cable_drag_law": _no_wind},
     "simulate": {
         "wind_direction": _no_wind,
@@ -502,6 +519,12 @@ REFUSALS = {
         ),
         "gust_synthesis": _refuse_turbulence_only,
         "max_frequency": _refuse_turbulence_only,
+        "coherence": lambda a: (
+            _refuse_turbulence_only(a)
+            or ("a failure run's gusts are harmonics: one gust for the structure" if _failure_run(a) else None)
+        ),
+        "coherence_decay": _refuse_coherence_only,
+        "gust_points_per_cable": _refuse_coherence_only,
         "ramp_start": lambda a: _refuse_failure_ramp(a) or _refuse_ramp_start(a) or _refuse_ramp_in_mean_wind(a),
         "ramp_end": lambda a: _refuse_failure_ramp(a) or _refuse_ramp(a) or _refuse_ramp_in_mean_wind(a),
         "no_ramp": lambda a: _refuse_failure_ramp(a) or _no_wind(a) or _refuse_ramp_in_mean_wind(a),
@@ -730,7 +753,14 @@ def _estimate_run(args, config, wind) -> None:
 
         compiled = compiler() is not None  # the default: compiled where a C compiler is
     estimate = budget.simulation(
-        config, args.duration, args.output_step, args.integrator, wind.turbulence is not None, harmonics, compiled
+        config,
+        args.duration,
+        args.output_step,
+        args.integrator,
+        wind.turbulence is not None,
+        harmonics,
+        compiled,
+        gusts=wind.resolved(args.duration).placed(config).turbulence,
     )
     _estimate(estimate, args.force, "shorten --duration or raise --output-step")
 
@@ -859,12 +889,19 @@ def cmd_modal(args) -> int:
 
 
 def cmd_spectral(args) -> int:
-    from arecibo_casadi.model.wind import Turbulence
+    from arecibo_casadi.model.wind import Turbulence, coherence_text
     from arecibo_casadi.report.folders import ensure_writable_dir
     from arecibo_casadi.spectral import spectral_response
 
     config = config_from_args(args)
-    given = {"length_scale_m": args.length_scale, "spectrum": args.spectrum, "max_frequency_hz": args.max_frequency}
+    given = {
+        "length_scale_m": args.length_scale,
+        "spectrum": args.spectrum,
+        "max_frequency_hz": args.max_frequency,
+        "coherence": args.coherence,
+        "coherence_decay": args.coherence_decay,
+        "points_per_cable": args.gust_points_per_cable,
+    }
     turbulence = Turbulence(intensity=args.turbulence_intensity, **{k: v for k, v in given.items() if v is not None})
     step = args.output_step
     if not (math.isfinite(step) and 0 < step <= args.duration):
@@ -883,7 +920,8 @@ def cmd_spectral(args) -> int:
         print(
             f"{config.name}, {config.n_elements} elements per cable, {wind.speed_m_s:g} m/s toward "
             f"{wind.direction_deg:g} deg, {turbulence.spectrum} gusts of intensity {turbulence.intensity:g} up to "
-            f"{turbulence.max_frequency_hz:g} Hz; {len(res.frequencies_hz)} frequencies, {res.solve_time_s:.3f} s",
+            f"{turbulence.max_frequency_hz:g} Hz, {coherence_text(res.turbulence)}; {len(res.frequencies_hz)} "
+            f"frequencies, {res.solve_time_s:.3f} s",
             file=_out(),
         )
         width = max(len(n) for n in st.index)
@@ -1132,6 +1170,7 @@ def _save_run(args) -> None:
 
 
 def cmd_simulate(args) -> int:
+    from arecibo_casadi.model.wind import coherence_text
     from arecibo_casadi.report.folders import ensure_writable_dir
     from arecibo_casadi.simulate import simulate
 
@@ -1158,7 +1197,12 @@ def cmd_simulate(args) -> int:
         w = sim.wind.mean
         print(
             f"{config.name}, {config.n_elements} elements per cable, {w.speed_m_s:g} m/s toward {w.direction_deg:g} deg"
-            + (", turbulent" if sim.wind.turbulence is not None else "")
+            + (
+                ""
+                if sim.wind.turbulence is None
+                else ", turbulent"
+                + (f" ({coherence_text(sim.wind.turbulence)})" if sim.wind.turbulence.coherent else "")
+            )
             + f", {args.duration:g} s (config {summary['provenance']['config_hash']})",
             file=_out(),
         )
@@ -1691,13 +1735,14 @@ def _parser_spectral(add, sub) -> None:
         help="frequency-domain response to turbulence at the steady-wind equilibrium: spectra, rms, extremes",
     )
     add_config_arguments(p_sp)
-    g = p_sp.add_argument_group("gusts (the spectra of the time-domain runs; one gust velocity for the structure)")
+    g = p_sp.add_argument_group("gusts (the spectra of the time-domain runs)")
     g.add_argument(
         "--turbulence-intensity", type=float, default=0.1, metavar="I", help="sigma_u / mean speed (default 0.1)"
     )
     g.add_argument("--length-scale", type=float, metavar="M", help="longitudinal length scale (default 150)")
     g.add_argument("--spectrum", choices=["von_karman", "kaimal"], help="gust spectrum (default von_karman)")
     g.add_argument("--max-frequency", type=float, metavar="HZ", help="highest gust frequency (default 2)")
+    _coherence_arguments(g)
     p_sp.add_argument(
         "--duration", type=float, default=600.0, metavar="S", help="duration of the expected extremes (default 600)"
     )
@@ -1775,6 +1820,31 @@ def _simulate_wind_arguments(p: argparse.ArgumentParser) -> None:
         help="gusts as harmonics in the graph (repeat after harmonics / max frequency s) or as a series fed "
         "window by window (never repeats within the run; plain runs only); left out: auto, harmonics where they "
         "do not repeat within --duration (docs/model.md N39)",
+    )
+    _coherence_arguments(g)
+
+
+def _coherence_arguments(g) -> None:
+    """The gusts' spatial coherence: the same flags for a run and the spectral response (docs/model.md N51)."""
+    from arecibo_casadi.model.wind import COHERENCES, DAVENPORT_DECAY
+
+    g.add_argument(
+        "--coherence",
+        choices=list(COHERENCES),
+        help="full: one gust velocity for the whole structure (the thesis's; default); davenport: a gust per point "
+        "(the platform's, and along each cable), coherence exp(-C f d / U) between points d apart (a gust series)",
+    )
+    g.add_argument(
+        "--coherence-decay",
+        type=float,
+        metavar="C",
+        help=f"Davenport's decay constant C (default {DAVENPORT_DECAY:g}, IEC 61400-1's for the along-wind gusts)",
+    )
+    g.add_argument(
+        "--gust-points-per-cable",
+        type=int,
+        metavar="N",
+        help="gust points along each cable, 1 to the elements per cable (default 1)",
     )
 
 

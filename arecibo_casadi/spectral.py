@@ -10,8 +10,14 @@ frequency is
 
 and an output's one-sided spectrum is ``S_y(f) = sum_k |H_yk(2 pi f)|^2 S_k(f)``.
 
+Coherent gusts (``Turbulence(coherence="davenport")``, issue 37 item 4, docs/model.md N51) give each gust point
+(the platform's and ``points_per_cable`` along each cable) its own air velocity: B and D are then per point, and
+the cross-spectral matrix of the points' gusts, ``S_k(f) coh(f)`` with ``coh = L L^T``, enters through its Cholesky
+factor: the transfer functions are taken to independent unit gusts r, ``H_eff[(r, k)] = sum_p H[(p, k)] L_pr``, so
+every spectrum below stays a sum over independent inputs.
+
 The assumptions about the gust field are those of the time-domain runs (:mod:`arecibo_casadi.model.wind`): one
-gust velocity for the whole structure (no spatial coherence to model), the three components uncorrelated, each
+gust velocity for the whole structure unless the gusts are coherent as above, the three components uncorrelated, each
 with its von Karman or Kaimal spectrum (:meth:`~arecibo_casadi.model.wind.Turbulence.spectrum_density`), cut off at
 ``max_frequency_hz`` as the runs' harmonics are. The rms is the square root of the spectrum's integral; the
 expected largest value over ``duration_s`` is ``mean + g sigma`` with Davenport's peak factor
@@ -42,9 +48,9 @@ import numpy as np
 from arecibo_casadi.config.fields import AreciboConfig
 from arecibo_casadi.equilibrium import Equilibrium, equilibrium_parameters, solve_equilibrium
 from arecibo_casadi.errors import ConfigError
-from arecibo_casadi.model.assemble import Structure, build_system, structure_of
+from arecibo_casadi.model.assemble import Structure, build_system, build_zoned, structure_of
 from arecibo_casadi.model.geometry import derive
-from arecibo_casadi.model.wind import SteadyWind, Turbulence
+from arecibo_casadi.model.wind import SteadyWind, Turbulence, placed
 
 #: Euler-Mascheroni constant of Davenport's peak factor
 EULER_GAMMA = 0.5772156649015329
@@ -58,25 +64,54 @@ N_CORE = 41
 N_WING = 60
 
 
+def _wind_symbols(structure: Structure, per_cable: int):
+    """(w, W, rhs, outputs): the mean air velocity's symbol (3), the one the model reads (w itself, or one per gust
+    point for coherent gusts: ``per_cable`` > 0) and the model's rhs and outputs Functions of (x, W, p)."""
+    w = ca.SX.sym("w", 3)
+    if not per_cable:
+        system = build_system(structure)
+        return w, w, system.rhs, system.outputs
+    zoned = build_zoned(structure, per_cable)
+    return w, ca.SX.sym("W", 3 * zoned.n_points), zoned.rhs, zoned.outputs
+
+
+def _at_mean(expressions, w, W):
+    """``expressions`` with every gust point's air velocity ``W`` set to the mean ``w`` (the linearisation's
+    point), unchanged where ``W`` is ``w``."""
+    if W is w:
+        return expressions
+    n_points = W.numel() // 3
+    return ca.substitute(expressions, W, ca.repmat(w, n_points, 1))
+
+
 @functools.lru_cache(maxsize=16)
-def linearisation(structure: Structure) -> ca.Function:
+def linearisation(structure: Structure, per_cable: int = 0) -> ca.Function:
     """(x, w, p) -> A = d xdot/dx, B = d xdot/dw, C = dy/dx, D = dy/dw for the outputs of :func:`output_names`
-    (centre of mass (3), Euler angles (3), every chain's force on its tower top, every tiedown's tension)."""
+    (centre of mass (3), Euler angles (3), every chain's force on its tower top, every tiedown's tension). With
+    ``per_cable`` gust points along each chain (coherent gusts) B and D are per point's air velocity (3 columns
+    per point, point-major), at every point's air velocity ``w``."""
     system = build_system(structure)
     lay = system.layout
     x = ca.SX.sym("x", system.nx)
-    w = ca.SX.sym("w", 3)
+    w, W, rhs, outputs = _wind_symbols(structure, per_cable)
     p = ca.SX.sym("p", structure.parameter_layout.size)
-    xdot = system.rhs(x, w, p)
-    out = system.outputs(x=x, w=w, p=p)
+    xdot = rhs(x, W, p)
+    out = outputs(x=x, w=W, p=p)
     y = ca.vertcat(x[lay.cm], x[lay.euler], out["tower_top_force"], out["tiedown_tension"])
+    jacobians = [ca.jacobian(xdot, x), ca.jacobian(xdot, W), ca.jacobian(y, x), ca.jacobian(y, W)]
     return ca.Function(
         "spectral_linearisation",
         [x, w, p],
-        [ca.jacobian(xdot, x), ca.jacobian(xdot, w), ca.jacobian(y, x), ca.jacobian(y, w)],
+        [_at_mean(j, w, W) for j in jacobians],
         ["x", "w", "p"],
         ["A", "B", "C", "D"],
     )
+
+
+def gust_axes(wind: SteadyWind, n_points: int = 1) -> np.ndarray:
+    """(3 points, 3 points): the inertial air velocity of every gust point from its gusts along, across and up
+    from the mean wind (block diagonal of the wind's axes transposed)."""
+    return np.kron(np.eye(n_points), wind.axes().T)
 
 
 def output_names(config: AreciboConfig) -> list[str]:
@@ -123,6 +158,36 @@ def transfer(eigenvalues, left, right, D, frequencies_hz) -> np.ndarray:
     return np.einsum("ym,fm,mk->fyk", left, resolvent, right, optimize=True) + D[None, :, :]
 
 
+def _mixed(turbulence: Turbulence, wind: SteadyWind, H: np.ndarray, f_hz) -> np.ndarray:
+    """Transfer functions per gust point's gusts (…, 3 points) to the independent gust inputs of coherent gusts:
+    input (r, k), component k of independent unit gust r, reaches point p as L_pr(f)
+    (:meth:`~arecibo_casadi.model.wind.Turbulence.coherence_factor`), so H_eff[.., (r, k)] = sum_p H[.., (p, k)]
+    L_pr. Unchanged for full coherence (one point, three inputs)."""
+    if not turbulence.coherent:
+        return H
+    factor = turbulence.coherence_factor(f_hz, wind.speed_m_s)  # (n_f, p, r)
+    n_f, n_y, n_in = H.shape
+    n_p = n_in // 3
+    out = np.einsum("fypk,fpr->fyrk", H.reshape(n_f, n_y, n_p, 3), factor, optimize=True)
+    return out.reshape(n_f, n_y, n_in)
+
+
+def gust_input_spectra(turbulence: Turbulence, wind: SteadyWind, f_hz) -> np.ndarray:
+    """(inputs, n_f) one-sided spectra of the independent gust inputs, (m/s)^2/Hz: u, v, w, and for coherent gusts
+    u, v, w of each independent unit gust in turn (:func:`_mixed`'s order)."""
+    spectra = np.array([turbulence.spectrum_density(f_hz, wind.speed_m_s, k) for k in range(3)])
+    return np.tile(spectra, (turbulence.n_points, 1)) if turbulence.coherent else spectra
+
+
+def fejer_kernel(f_hz, samples: int, step_s: float) -> np.ndarray:
+    """(sin(pi f N dt) / (N sin(pi f dt)))^2: the fraction of a line's power at ``f_hz`` that the mean of ``samples``
+    samples ``step_s`` apart keeps (1 at f = 0), so a window's rms about its own mean (eq. 6.9) keeps 1 minus it."""
+    f = np.asarray(f_hz, dtype=float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        fejer = (np.sin(math.pi * f * samples * step_s) / (samples * np.sin(math.pi * f * step_s))) ** 2
+    return np.where(f * step_s < 1e-12, 1.0, fejer)
+
+
 def peak_factor(nu_hz: float, duration_s: float) -> float:
     """Davenport's expected peak factor of a stationary Gaussian process with up-crossing rate ``nu_hz`` over
     ``duration_s`` (the formula needs nu T > 1; below that the peak factor is taken as 1)."""
@@ -158,17 +223,26 @@ class SpectralResponse:
     duration_s: float
     frequencies_hz: np.ndarray  #: (n_f,)
     outputs: tuple[str, ...]  #: the output names
-    transfer_functions: np.ndarray  #: (n_f, outputs, 3) complex, per m/s of gust u, v, w
-    gust_spectra: np.ndarray  #: (3, n_f) one-sided, (m/s)^2/Hz
+    #: (n_f, outputs, inputs) complex, per m/s of each independent gust input: u, v, w (full coherence), or u, v, w
+    #: of each independent unit gust of coherent gusts (:func:`_mixed`)
+    transfer_functions: np.ndarray
+    gust_spectra: np.ndarray  #: (inputs, n_f) one-sided, (m/s)^2/Hz (:func:`gust_input_spectra`)
     mean: np.ndarray  #: (outputs,) the steady-wind equilibrium's values
     equilibrium: Equilibrium
     eigenvalues: np.ndarray
     solve_time_s: float  #: linearisation, eigen-decomposition and spectra (the equilibrium not included)
-    #: (eigenvalues, C V, V^-1 B axes^T, D axes^T) in the output order: H at any frequency (:func:`transfer`)
+    #: (eigenvalues, C V, V^-1 B axes^T, D axes^T) in the output order: H at any frequency (:func:`transfer`; per
+    #: gust point's gusts for coherent gusts, :meth:`transfer_at` mixes them to the independent inputs)
     modal_form: tuple = ()
     warnings: list[str] = field(default_factory=list)
     #: (state, wind velocity, parameters, eigenvectors V) of the linearisation: the run's metrics' rows from it
     linear_point: tuple = field(default=(), repr=False, compare=False)
+
+    def transfer_at(self, f_hz, form: tuple | None = None) -> np.ndarray:
+        """The transfer functions (n_f, outputs, inputs) of ``form`` (default :attr:`modal_form`) at ``f_hz``, per
+        independent gust input (as :attr:`transfer_functions`)."""
+        f = np.asarray(f_hz, dtype=float)
+        return _mixed(self.turbulence, self.wind, transfer(*(self.modal_form if form is None else form), f), f)
 
     @functools.cached_property
     def output_spectra(self) -> np.ndarray:
@@ -205,17 +279,26 @@ class SpectralResponse:
         seeds of a Monte Carlo on that series have in expectation. ``window_s``: the rms a window of that length
         sampled every ``step_s`` reports (about its own mean, eq. 6.9; each line through the Fejer kernel).
         """
-        turb = self.turbulence if turbulence is None else turbulence
+        turb = self.turbulence if turbulence is None else placed(turbulence, self.config)
+        if turb.n_points != self.turbulence.n_points:
+            raise ConfigError(
+                "turbulence", turb.coherence, f"gusts of this case's coherence ({self.turbulence.coherence})"
+            )
         if turb.synthesis == "series":
             f, W = turb.lines(self.wind)
-            c = self.wind.axes() @ W  # in the wind's axes, as H takes them
+            c = gust_axes(self.wind, turb.n_points).T @ W  # in the wind's axes (per point), as H takes them
             H = transfer(*self.modal_form, f)
-            y = np.einsum("fyk,kf->fy", H, c) if phases else None
-            power = 0.5 * (np.abs(y) ** 2 if phases else np.einsum("fyk,kf->fy", np.abs(H) ** 2, np.abs(c) ** 2))
+            if phases:
+                power = 0.5 * np.abs(np.einsum("fyk,kf->fy", H, c)) ** 2
+            elif turb.coherent:  # the expectation over the independent gusts' phases: each input has the bin's var
+                _, edges, _ = turb.series_frequencies()
+                var = np.tile(turb.bin_variances(self.wind, edges), (turb.n_points, 1))
+                power = np.einsum("fyk,kf->fy", np.abs(_mixed(turb, self.wind, H, f)) ** 2, var)
+            else:
+                power = 0.5 * np.einsum("fyk,kf->fy", np.abs(H) ** 2, np.abs(c) ** 2)
             if window_s is not None:
                 per = int(round(window_s / step_s))
-                fejer = (np.sin(math.pi * f * per * step_s) / (per * np.sin(math.pi * f * step_s))) ** 2
-                power = power * (1.0 - fejer)[:, None]
+                power = power * (1.0 - fejer_kernel(f, per, step_s))[:, None]
             return np.sqrt(np.sum(power, axis=0))
         if window_s is not None:
             raise ConfigError("window_s", window_s, "left out for harmonics (a window of a series' lines)")
@@ -349,17 +432,18 @@ class SpectralResponse:
                 raise ConfigError(name, v, "an integer >= 2")
         cfg = self.config
         state, w, p, V = self.linear_point
-        y0, C, D = (np.asarray(m) for m in metric_linearisation(structure_of(cfg))(state, w, p))
+        per_cable = self.turbulence.points_per_cable if self.turbulence.coherent else 0
+        y0, C, D = (np.asarray(m) for m in metric_linearisation(structure_of(cfg), per_cable)(state, w, p))
         y0 = y0.ravel()
         lam, _, right, _ = self.modal_form
-        left, Dg = C @ V, D @ self.wind.axes().T
+        left, Dg = C @ V, D @ gust_axes(self.wind, self.turbulence.n_points)
         reference = solve_equilibrium(cfg)  # zero wind: the focal plane and the towers' rest, as in a run
         names, L, c, util = _linear_metrics(cfg, reference, y0.size)
         form = (lam, L @ left, right, L @ Dg)
         linear = dataclasses.replace(
             self,
             outputs=tuple(names),
-            transfer_functions=transfer(*form, self.frequencies_hz),
+            transfer_functions=self.transfer_at(self.frequencies_hz, form),
             mean=L @ y0 + c,
             modal_form=form,
             warnings=[],
@@ -371,10 +455,7 @@ class SpectralResponse:
         T, dt = self.duration_s, float(output_step_s)
         per = int(round(T / dt))
         f = self.frequencies_hz
-        with np.errstate(invalid="ignore", divide="ignore"):
-            fejer = (np.sin(math.pi * f * per * dt) / (per * np.sin(math.pi * f * dt))) ** 2
-        fejer = np.where(f * dt < 1e-12, 1.0, fejer)
-        mean_var = np.trapezoid(linear.output_spectra * fejer[None, :], f, axis=1)
+        mean_var = np.trapezoid(linear.output_spectra * fejer_kernel(f, per, dt)[None, :], f, axis=1)
         table = pd.DataFrame(
             {
                 "mean": st["mean"],
@@ -392,14 +473,14 @@ class SpectralResponse:
         k = np.arange(n // 2 + 1)
         f = self.frequencies_hz
         edges = np.clip((k[:, None] + np.array([-0.5, 0.5])[None, :]) / (n * dt), 0.0, None)
-        var = np.empty((3, k.size))
-        for j in range(3):
+        var = np.empty((len(self.gust_spectra), k.size))
+        for j in range(len(self.gust_spectra)):
             s = self.gust_spectra[j]
             cumulative = np.concatenate([[0.0], np.cumsum(0.5 * (s[1:] + s[:-1]) * np.diff(f))])
             var[j] = np.diff(np.interp(edges, f, cumulative, left=0.0, right=cumulative[-1]), axis=1)[:, 0]
         var[:, 0] = 0.0  # the mean is the equilibrium's
         live = np.flatnonzero(var.max(axis=0) > 0)
-        H = transfer(lam, left, right, Dg, k[live] / (n * dt))  # (bins, rows, 3)
+        H = self.transfer_at(k[live] / (n * dt), (lam, left, right, Dg))  # (bins, rows, inputs)
         amplitude = np.sqrt(2.0 * var[:, live]) * (n / 2.0)
         rng = np.random.default_rng(seed)
         sums = {m: [0.0, 0.0] for m in MAGNITUDE_METRICS}
@@ -407,7 +488,7 @@ class SpectralResponse:
         window_vars = {m: [] for m in MAGNITUDE_METRICS}
         r = _row_slices(cfg)
         for _ in range(records):
-            phases = np.exp(2j * math.pi * rng.random((3, live.size)))
+            phases = np.exp(2j * math.pi * rng.random((len(var), live.size)))
             spectrum = np.zeros((y0.size, k.size), dtype=complex)
             spectrum[:, live] = np.einsum("fyk,kf->yf", H, amplitude * phases)
             raw = y0[:, None] + np.fft.irfft(spectrum, n=n, axis=1)
@@ -508,6 +589,16 @@ class SpectralResponse:
                 "length_scale_m": self.turbulence.length_scale_m,
                 "spectrum": self.turbulence.spectrum,
                 "max_frequency_hz": self.turbulence.max_frequency_hz,
+                "coherence": self.turbulence.coherence,
+                **(
+                    {
+                        "coherence_decay": self.turbulence.coherence_decay,
+                        "points_per_cable": self.turbulence.points_per_cable,
+                        "points_m": [list(pt) for pt in self.turbulence.points_m],
+                    }
+                    if self.turbulence.coherent
+                    else {}
+                ),
             },
             "duration_s": self.duration_s,
             "n_frequencies": len(self.frequencies_hz),
@@ -566,17 +657,20 @@ def spectral_response(
         raise ConfigError("equilibrium", eq.config.name, "the steady-wind equilibrium of this configuration and wind")
     t0 = time.perf_counter()
     structure = structure_of(config)
+    turbulence = placed(turbulence, config)  # coherent gusts: their points on this structure
+    per_cable = turbulence.points_per_cable if turbulence.coherent else 0
     p = np.array(equilibrium_parameters(eq), dtype=float)
     p[structure.parameter_layout.index["extra_damping_per_s"]] = extra_damping_per_s
-    A, B, C, D = (np.asarray(m) for m in linearisation(structure)(eq.state, wind.vector(), p))
+    A, B, C, D = (np.asarray(m) for m in linearisation(structure, per_cable)(eq.state, wind.vector(), p))
     lam, V = np.linalg.eig(A)
     axes = wind.axes()  # rows: along, across, up, in inertial coordinates
-    right = np.linalg.solve(V, B @ axes.T)  # V^-1 B axes^T, (n, 3)
+    to_inertial = gust_axes(wind, turbulence.n_points)
+    right = np.linalg.solve(V, B @ to_inertial)  # V^-1 B axes^T, (n, 3 per gust point)
     left = C @ V
-    D_g = D @ axes.T
+    D_g = D @ to_inertial
     f = frequency_grid(lam, turbulence.max_frequency_hz)
-    H = transfer(lam, left, right, D_g, f)
-    spectra = np.array([turbulence.spectrum_density(f, wind.speed_m_s, k) for k in range(3)])
+    H = _mixed(turbulence, wind, transfer(lam, left, right, D_g, f), f)
+    spectra = gust_input_spectra(turbulence, wind, f)
     names = output_names(config)
     y0 = np.concatenate([eq.cm_position_m, eq.euler_rad, eq.tower_top_tension_n, eq.tiedown_tension_n])
     # along and across the mean wind: the horizontal centre-of-mass motion in the wind's axes
@@ -637,20 +731,21 @@ MAGNITUDE_METRICS = (
 
 
 @functools.lru_cache(maxsize=16)
-def metric_linearisation(structure: Structure) -> ca.Function:
+def metric_linearisation(structure: Structure, per_cable: int = 0) -> ca.Function:
     """(x, w, p) -> y, C = dy/dx, D = dy/dw of the raw rows of a run's metrics (:data:`METRIC_ROWS`): the centre of
     mass (m), the Euler angles (rad), the feed's focus error (m), the cross and dot products of the feed's direction
     from the dish's centre with its commanded direction (m: the pointing error is their angle), the feed's offset
     (m, 3), the platform's body Z axis (its horizontal part's length is the tilt's sine), each tower's deflection
-    (m), each chain's first element's tension and force on its tower top and each tiedown group's tension (N)."""
+    (m), each chain's first element's tension and force on its tower top and each tiedown group's tension (N).
+    With ``per_cable`` > 0 (coherent gusts) D is per gust point's air velocity, as :func:`linearisation`'s."""
     from arecibo_casadi.model.instruments import arc_direction
 
     system = build_system(structure)
     lay, idx = system.layout, structure.parameter_layout.index
     x = ca.SX.sym("x", system.nx)
-    w = ca.SX.sym("w", 3)
+    w, W, _, outputs = _wind_symbols(structure, per_cable)
     p = ca.SX.sym("p", structure.parameter_layout.size)
-    out = system.outputs(x=x, w=w, p=p)
+    out = outputs(x=x, w=W, p=p)
     d = out["feed_position"] - ca.vertcat(0, 0, p[idx["dish_centre_z_m"]])
     command = arc_direction(p[idx["azimuth_rad"]], p[idx["dome_zenith_rad"]], 1.0)
     phi, theta = x[lay.euler.start], x[lay.euler.start + 1]
@@ -672,7 +767,7 @@ def metric_linearisation(structure: Structure) -> ca.Function:
     return ca.Function(
         "spectral_metric_linearisation",
         [x, w, p],
-        [y, ca.jacobian(y, x), ca.jacobian(y, w)],
+        [_at_mean(e, w, W) for e in (y, ca.jacobian(y, x), ca.jacobian(y, W))],
         ["x", "w", "p"],
         ["y", "C", "D"],
     )
@@ -816,13 +911,16 @@ class _GustLines:
     V: np.ndarray  #: A's eigenvectors
     modal: np.ndarray  #: (n, m): each line's complex amplitude in each mode
     omega: np.ndarray  #: the lines' angular frequencies, rad/s
-    W: np.ndarray  #: (3, m): the lines' complex gust amplitudes
+    W: np.ndarray  #: (3 points, m): the lines' complex gust amplitudes (inertial, point-major)
     C: np.ndarray  #: outputs per state (output_names)
     D: np.ndarray  #: outputs per gust velocity
 
 
 def _gust_lines(config, field, equilibrium, extra_damping_per_s: float = 0.0) -> _GustLines:
-    lam, V, VB, C, D = _modes_about(config, equilibrium, field.mean.vector(), extra_damping_per_s)
+    field = field.placed(config)
+    lam, V, VB, C, D = _modes_about(
+        config, equilibrium, field.mean.vector(), extra_damping_per_s, field.points_per_cable
+    )
     f, W = field.turbulence.lines(field.mean)
     omega = 2.0 * math.pi * f
     modal = (VB @ W) / (1j * omega[None, :] - lam[:, None])
@@ -833,17 +931,18 @@ def _gust_lines(config, field, equilibrium, extra_damping_per_s: float = 0.0) ->
 _MODES: dict = {}
 
 
-def _modes_about(config, equilibrium, mean_vector: np.ndarray, extra_damping_per_s: float):
-    """(eigenvalues, eigenvectors V, V^-1 B, C, D) of the linearisation about ``equilibrium`` in the mean wind:
-    the same for every seed of a case, so computed once and kept (the last few; read-only)."""
+def _modes_about(config, equilibrium, mean_vector: np.ndarray, extra_damping_per_s: float, per_cable: int = 0):
+    """(eigenvalues, eigenvectors V, V^-1 B, C, D) of the linearisation about ``equilibrium`` in the mean wind
+    (B and D per gust point's air velocity with ``per_cable`` points along each chain): the same for every seed of
+    a case, so computed once and kept (the last few; read-only)."""
     structure = structure_of(config)
     p = np.array(equilibrium_parameters(equilibrium), dtype=float)
     p[structure.parameter_layout.index["extra_damping_per_s"]] = extra_damping_per_s
     state = np.asarray(equilibrium.state, dtype=float)
-    key = (structure, state.tobytes(), np.asarray(mean_vector, dtype=float).tobytes(), p.tobytes())
+    key = (structure, per_cable, state.tobytes(), np.asarray(mean_vector, dtype=float).tobytes(), p.tobytes())
     found = _MODES.get(key)
     if found is None:
-        A, B, C, D = (np.asarray(m) for m in linearisation(structure)(state, mean_vector, p))
+        A, B, C, D = (np.asarray(m) for m in linearisation(structure, per_cable)(state, mean_vector, p))
         lam, V = np.linalg.eig(A)
         # V^-1 B (3 columns) once, not V^-1 (B W) with a column per line (9600 for a 600 s series)
         found = (lam, V, np.linalg.solve(V, B), C, D)
@@ -913,7 +1012,8 @@ def linear_twin(simulation, equilibrium: Equilibrium) -> dict[str, np.ndarray]:
     p = np.array(equilibrium_parameters(equilibrium), dtype=float)
     p[structure.parameter_layout.index["extra_damping_per_s"]] = damping
     mean_wind = simulation.wind.mean.vector()
-    y0, C, D = (np.asarray(m) for m in metric_linearisation(structure)(equilibrium.state, mean_wind, p))
+    per_cable = simulation.wind.placed(config).points_per_cable
+    y0, C, D = (np.asarray(m) for m in metric_linearisation(structure, per_cable)(equilibrium.state, mean_wind, p))
     # the raw rows' lines: through the states (C V modal) and straight from the gusts (D W)
     coefficients = C @ lines.V @ lines.modal + D @ lines.W
     raw = y0.ravel()[:, None] + _sum_lines(coefficients, lines.omega, simulation.times_s)

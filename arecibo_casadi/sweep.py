@@ -8,7 +8,8 @@ A case is one row of a pandas DataFrame. Columns it understands:
 * the wind: ``wind_speed_m_s``, ``wind_direction_deg``, ``turbulence_intensity``
   (NaN or absent: none), ``length_scale_m``, ``seed``, ``spectrum``, ``n_harmonics``,
   ``max_frequency_hz``, ``gust_synthesis`` (``auto``: harmonics where they do not repeat within the run, else a
-  series; docs/model.md N39);
+  series; docs/model.md N39), ``coherence`` (``full``: one gust for the whole structure; ``davenport``: a gust
+  series per point, docs/model.md N51), ``coherence_decay`` and ``gust_points_per_cable``;
 * the run: ``dynamic`` (True: a wind run as well as the steady equilibrium),
   ``duration_s`` (70), ``output_step_s`` (0.1), ``integrator`` (``rk4``), ``jit`` (False: True compiles the
   integrator, for those that can be, see :class:`~arecibo_casadi.simulate.integrators.SolverOptions`),
@@ -75,6 +76,7 @@ from arecibo_casadi.infra.interrupt import (
     SweepInterrupted,  # defined there, where the CLI catches it without importing pandas
 )
 from arecibo_casadi.infra.process import peak_rss_mb
+from arecibo_casadi.model.wind import DAVENPORT_DECAY
 from arecibo_casadi.simulate.integrators import DEFAULT_INTEGRATORS
 
 RUN_COLUMNS = {
@@ -88,6 +90,9 @@ RUN_COLUMNS = {
     "n_harmonics": 200,
     "max_frequency_hz": 2.0,
     "gust_synthesis": "auto",
+    "coherence": "full",
+    "coherence_decay": DAVENPORT_DECAY,
+    "gust_points_per_cable": 1,
     "dynamic": True,
     "duration_s": 70.0,
     "output_step_s": 0.1,
@@ -108,7 +113,7 @@ EXCEEDANCE_METRICS = ("error_in_fp_m", "error_out_fp_m", "pointing_accuracy_m")
 #: labels carried through a sweep untouched (also any column starting with ``meta.``)
 META_COLUMNS = ("label", "test", "variable", "case", "group", "note")
 #: columns whose values must be whole numbers: the configuration's integer fields and two run settings
-INTEGER_COLUMNS = integer_fields() | {"seed", "n_harmonics"}
+INTEGER_COLUMNS = integer_fields() | {"seed", "n_harmonics", "gust_points_per_cable"}
 RESULT_METRICS = (
     "error_in_fp_m",
     "error_out_fp_m",
@@ -262,7 +267,7 @@ def validate_cases(cases: pd.DataFrame) -> list[float]:
             )
     for i, row in enumerate(cases.to_dict(orient="records")):
         for col, value in row.items():
-            if _is_meta(col) or col in RUN_COLUMNS and col != "seed" and col != "n_harmonics":
+            if _is_meta(col) or col in RUN_COLUMNS and col not in ("seed", "n_harmonics", "gust_points_per_cable"):
                 continue
             if isinstance(value, float) and math.isnan(value):
                 if col in RUN_COLUMNS:
@@ -283,7 +288,17 @@ def validate_cases(cases: pd.DataFrame) -> list[float]:
 
 
 #: the run columns that shape the gusts (given without turbulence_intensity they would do nothing)
-TURBULENCE_COLUMNS = ("length_scale_m", "seed", "spectrum", "n_harmonics", "max_frequency_hz", "gust_synthesis")
+TURBULENCE_COLUMNS = (
+    "length_scale_m",
+    "seed",
+    "spectrum",
+    "n_harmonics",
+    "max_frequency_hz",
+    "gust_synthesis",
+    "coherence",
+    "coherence_decay",
+    "gust_points_per_cable",
+)
 #: the run columns that are numbers
 NUMBER_COLUMNS = (
     "wind_speed_m_s",
@@ -293,6 +308,8 @@ NUMBER_COLUMNS = (
     "seed",
     "n_harmonics",
     "max_frequency_hz",
+    "coherence_decay",
+    "gust_points_per_cable",
     "duration_s",
     "output_step_s",
     "exceedance_limit_m",
@@ -318,6 +335,9 @@ def _gusts(spec: dict):
         n_harmonics=int(spec["n_harmonics"]),
         max_frequency_hz=float(spec["max_frequency_hz"]),
         synthesis=str(spec["gust_synthesis"]),
+        coherence=str(spec["coherence"]),
+        coherence_decay=float(spec["coherence_decay"]),
+        points_per_cable=int(spec["gust_points_per_cable"]),
     )
 
 
@@ -347,6 +367,7 @@ def _check_run(spec: dict, row: dict | None = None) -> float:
         turbulent,
         n_harmonics=(0 if gusts.synthesis == "series" else gusts.n_harmonics) if turbulent else 0,
         compiled=bool(spec["jit"]),
+        gusts=gusts,
     )
     over = estimate.over()
     if over:
@@ -421,10 +442,19 @@ def _check_wind(spec: dict, row: dict):
             )
         if not spec["dynamic"]:
             raise ConfigError("turbulence_intensity", spec["turbulence_intensity"], "left out of a static case")
-        for col in ("seed", "n_harmonics"):
+        for col in ("seed", "n_harmonics", "gust_points_per_cable"):
             if not float(spec[col]).is_integer():
                 raise ConfigError(col, spec[col], "a whole number")
-        return _gusts(spec).resolved(float(spec["duration_s"]))
+        if spec["coherence"] != "davenport":
+            for col in ("coherence_decay", "gust_points_per_cable"):
+                if _given(row, col):
+                    raise ConfigError(col, row[col], "given with coherence = davenport only (the gusts are one)")
+        gusts = _gusts(spec).resolved(float(spec["duration_s"]))
+        if gusts.coherent:  # the points on the case's structure (its n_elements bounds points_per_cable)
+            from arecibo_casadi.model.wind import placed
+
+            gusts = placed(gusts, _config(spec))
+        return gusts
     for col in TURBULENCE_COLUMNS:
         if _given(row, col):
             raise ConfigError(col, row[col], "given with turbulence_intensity only (it shapes the gusts)")
@@ -531,6 +561,8 @@ def run_request(spec: dict, wind):
             "max_frequency_hz": g.max_frequency_hz,
             "synthesis": g.synthesis,
         }
+        if g.coherent:
+            gusts.update(coherence=g.coherence, coherence_decay=g.coherence_decay, points_per_cable=g.points_per_cable)
     return RunRequest(
         duration_s=float(spec["duration_s"]),
         output_step_s=float(spec["output_step_s"]),

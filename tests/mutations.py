@@ -366,8 +366,8 @@ MUTATIONS = [
     (
         "the spectral windowed rms without the window mean's variance",
         "arecibo_casadi/spectral.py",
-        "fejer = np.where(f * dt < 1e-12, 1.0, fejer)",
-        "fejer = 0.0 * np.where(f * dt < 1e-12, 1.0, fejer)",
+        "mean_var = np.trapezoid(linear.output_spectra * fejer_kernel(f, per, dt)[None, :], f, axis=1)",
+        "mean_var = np.trapezoid(linear.output_spectra * 0.0 * fejer_kernel(f, per, dt)[None, :], f, axis=1)",
         ("tests/test_spectral.py",),
     ),
     (
@@ -383,6 +383,27 @@ MUTATIONS = [
         "kip * np.kron(np.ones((N, 1)), np.eye(n))",
         "kip * np.kron(np.eye(N, 1), np.eye(n)) + 1e3 * kip * np.kron(np.ones((N, 1)) - np.eye(N, 1), np.eye(n))",
         ("tests/test_control.py",),
+    ),
+    (
+        "coherent gusts: every cable element reads the platform's gust point",
+        "arecibo_casadi/model/assemble.py",
+        "element_wind=lambda j, e: at(zones[j][e])",
+        "element_wind=lambda j, e: at(0)",
+        ("tests/test_coherence.py",),
+    ),
+    (
+        "coherent gust series mixed by the coherence factor's transpose",
+        "arecibo_casadi/model/wind.py",
+        'return np.einsum("jpr,krj->kpj", factor, unit)',
+        'return np.einsum("jrp,krj->kpj", factor, unit)',
+        ("tests/test_coherence.py",),
+    ),
+    (
+        "coherent transfer functions mixed by the coherence factor's transpose",
+        "arecibo_casadi/spectral.py",
+        'out = np.einsum("fypk,fpr->fyrk", H.reshape(n_f, n_y, n_p, 3), factor, optimize=True)',
+        'out = np.einsum("fypk,frp->fyrk", H.reshape(n_f, n_y, n_p, 3), factor, optimize=True)',
+        ("tests/test_coherence.py",),
     ),
 ]
 

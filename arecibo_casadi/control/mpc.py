@@ -30,9 +30,9 @@ The tiedowns' floor is soft (the slacks sigma, one per corner: its largest short
 it lasted the horizon's j_N decisions): where no stroke within the limits keeps a tiedown above it (the dome's
 weight in front of it can take more than the jacks give), the controller keeps it as high as it can instead of
 giving up; the slack it needed is logged. One slack per corner rather than one per knot and corner keeps the QP at
-3 (N + 1) variables (48 on the night's knots, not 90): half the solve time, measured by benchmarks/bench_mpc.py
-(docs/model.md N49). The first move is applied; the next sample solves again
-(receding horizon).
+3 (N + 1) variables (48 on the night's knots, not 90); benchmarks/bench_mpc.py measures the decision time of this
+QP together with the CasADi matrices kept between solves, the two changes at once (docs/model.md N49). The first
+move is applied; the next sample solves again (receding horizon).
 """
 
 from __future__ import annotations

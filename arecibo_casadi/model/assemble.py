@@ -214,7 +214,9 @@ def _tower_tops(P, s: Structure, chain, pos_of, vel_of, sums: _Sums) -> tuple[li
 
 def _cable_loads(s: Structure, chain, pos_of, vel_of, w, eps, g, rot, sums: _Sums):
     """The lumped-mass cables (eq. 3.18): each free node's force, each chain's element tensions, its force on the
-    tower top (norm and vector) and the half element lumped at its attachment; the platform's share into ``sums``."""
+    tower top (norm and vector) and the half element lumped at its attachment; the platform's share into ``sums``.
+    ``w`` is the air velocity (3), or a function (chain, element 0..n-1) -> its element's air velocity (coherent
+    gusts: :func:`build_zoned`)."""
     n, lay = s.n_elements, s.state_layout
     gvec = ca.vertcat(0, 0, -g)
     n_chains = len(chain)
@@ -232,7 +234,7 @@ def _cable_loads(s: Structure, chain, pos_of, vel_of, w, eps, g, rot, sums: _Sum
                 pos[i],
                 vel[i - 1],
                 vel[i],
-                w,
+                w(j, i - 1) if callable(w) else w,
                 ea=ch["ea"],
                 l_e=ch["l_e"],
                 damping=ch["damping"],
@@ -340,8 +342,9 @@ def _damp_nodes(node_force: list, alpha, chain, n: int, v, lay) -> None:
             node_force[idx] = node_force[idx] - alpha * ch["m_e"] * v[lay.node(j, k)]
 
 
-def _expressions(q, v, w, p, s: Structure):
-    """Every physical quantity of the model as SX expressions of (q, v, w, p)."""
+def _expressions(q, v, w, p, s: Structure, element_wind=None):
+    """Every physical quantity of the model as SX expressions of (q, v, w, p): ``w`` the air velocity (3) at the
+    platform and, unless ``element_wind`` (chain, element) -> its air velocity is given, everywhere."""
     lay = s.state_layout
     P = Params(p, s.parameter_layout)
     n = s.n_elements
@@ -365,7 +368,7 @@ def _expressions(q, v, w, p, s: Structure):
     pos_of, vel_of, attach_inertial = _chain_points(q, v, lay, chain, n, r_cm, v_cm, rot, omega)
     deflections, tops = _tower_tops(P, s, chain, pos_of, vel_of, sums)
     node_force, tensions, top_forces, top_vectors, point_masses = _cable_loads(
-        s, chain, pos_of, vel_of, w, eps, g, rot, sums
+        s, chain, pos_of, vel_of, w if element_wind is None else element_wind, eps, g, rot, sums
     )
     tiedown_top, tiedown_length, tiedown_force, corners = _tiedown_loads(P, s, lift, centre, r_cm, rot, sums)
     platform_force, moment_body = sums.force, sums.moment
@@ -495,8 +498,18 @@ def _build_system(structure: Structure) -> System:
     residual_wp = ca.substitute(residual, ca.vertcat(w, p), wp)
     static_residual = ca.Function("static_residual", [q, wp], [residual_wp], ["q", "wp"], ["residual"])
 
-    outputs = ca.Function(
-        "outputs",
+    outputs = _outputs_function(x, w, p, ex)
+    energy = ca.Function("energy", [x, p], [ex["kinetic"], ex["potential"]], ["x", "p"], ["kinetic", "potential"])
+    # mass matrix of the velocity equations (the masses and the inertia do not depend on the state)
+    mass = ca.diagcat(ca.diag(ex["node_masses"]), ex["platform_mass"] * ca.SX.eye(3), ex["inertia"])
+    mass_matrix = ca.Function("mass_matrix", [p], [mass], ["p"], ["M"])
+    return System(structure, lay, forces, rhs, static_residual, outputs, energy, mass_matrix)
+
+
+def _outputs_function(x, w, p, ex, name: str = "outputs") -> ca.Function:
+    """The ``outputs`` Function of (x, w, p) from the expressions ``ex`` (the module docstring lists them)."""
+    return ca.Function(
+        name,
         [x, w, p],
         [
             ex["deflections"],
@@ -538,11 +551,49 @@ def _build_system(structure: Structure) -> System:
             "tiedown_top_position",
         ],
     )
-    energy = ca.Function("energy", [x, p], [ex["kinetic"], ex["potential"]], ["x", "p"], ["kinetic", "potential"])
-    # mass matrix of the velocity equations (the masses and the inertia do not depend on the state)
-    mass = ca.diagcat(ca.diag(ex["node_masses"]), ex["platform_mass"] * ca.SX.eye(3), ex["inertia"])
-    mass_matrix = ca.Function("mass_matrix", [p], [mass], ["p"], ["M"])
-    return System(structure, lay, forces, rhs, static_residual, outputs, energy, mass_matrix)
+
+
+def gust_zones(structure: Structure, per_cable: int) -> list[list[int]]:
+    """The gust point of every element, [chain][element 0..n-1] -> point index, of ``per_cable`` points along each
+    chain (point 0 is the platform's): element e of chain j reads point 1 + j per_cable + floor(e per_cable / n),
+    so each point covers a run of consecutive elements (the points' positions: :func:`~.geometry.gust_points_m`)."""
+    n = structure.n_elements
+    return [[1 + j * per_cable + (e * per_cable) // n for e in range(n)] for j in range(len(structure.chain_towers))]
+
+
+@dataclass(frozen=True)
+class ZonedSystem:
+    """The model's right-hand side and outputs with an air velocity per gust point (coherent gusts, issue 37 item
+    4): ``W`` (3 per point, point-major, inertial m/s) replaces ``w``; at ``W`` = ``w`` at every point they equal
+    :class:`System`'s."""
+
+    structure: Structure
+    per_cable: int
+    n_points: int
+    rhs: ca.Function  #: (x, W, p) -> xdot
+    outputs: ca.Function  #: (x, W, p) -> the outputs of System.outputs
+
+
+@functools.lru_cache(maxsize=8)
+def build_zoned(structure: Structure, per_cable: int) -> ZonedSystem:
+    """The :class:`ZonedSystem` of ``structure`` with ``per_cable`` gust points along each chain (built once per
+    process: an option's graph, not stored in the on-disk cache)."""
+    lay = structure.state_layout
+    zones = gust_zones(structure, per_cable)
+    n_points = 1 + len(zones) * per_cable
+    q = ca.SX.sym("q", lay.nq)
+    v = ca.SX.sym("v", lay.nq)
+    W = ca.SX.sym("W", 3 * n_points)
+    p = symbol(structure.parameter_layout)
+
+    def at(k):
+        return W[3 * k : 3 * k + 3]
+
+    ex = _expressions(q, v, at(0), p, structure, element_wind=lambda j, e: at(zones[j][e]))
+    x = ca.vertcat(q, v)
+    rhs = ca.Function("rhs_zoned", [x, W, p], [ca.vertcat(ex["qdot"], ex["vdot"])], ["x", "W", "p"], ["xdot"])
+    outputs = _outputs_function(x, W, p, ex, "outputs_zoned")
+    return ZonedSystem(structure, per_cable, n_points, rhs, outputs)
 
 
 def system_for(config: AreciboConfig) -> System:

@@ -390,6 +390,30 @@ def tower_rest_points(config: AreciboConfig) -> np.ndarray:
     )
 
 
+def gust_points_m(config: AreciboConfig, per_cable: int) -> np.ndarray:
+    """Where coherent gusts are sampled (issue 37 item 4), shape (1 + chains per_cable, 3), inertial m: the
+    platform's reference centre of mass first, then for each chain ``per_cable`` points on the straight chord from
+    its tower's rest point to its attachment in the reference state, each the mean of the element midpoints it
+    covers (:func:`~arecibo_casadi.model.assemble.gust_zones`: element e reads point floor(e per_cable / n)).
+    The cables' sag (tens of metres) is left out: against the separations of hundreds of metres that decide the
+    coherence it moves a point by a few percent of its distance to the next."""
+    n = config.n_elements
+    if not (isinstance(per_cable, int) and not isinstance(per_cable, bool) and 1 <= per_cable <= n):
+        raise ConfigError("turbulence.points_per_cable", per_cable, f"an integer in [1, n_elements = {n}]")
+    r = config.platform.attach_radius_m
+    z_attach = config.network.reference_cm_z_m + config.platform.cm_below_attachment_m
+    tops = tower_rest_points(config)
+    points = [np.array([0.0, 0.0, config.network.reference_cm_z_m])]
+    for ch in derive(config).chains:
+        top = tops[ch.tower]
+        attach = np.array([r * ch.attach_unit[0], r * ch.attach_unit[1], z_attach + r * ch.attach_unit[2]])
+        for k in range(per_cable):
+            elements = [e for e in range(n) if (e * per_cable) // n == k]
+            fraction = (np.mean(elements) + 0.5) / n  # from the tower top
+            points.append(top + fraction * (attach - top))
+    return np.array(points)
+
+
 def attachment_points_body(attach_radius_m: float, offset_m) -> np.ndarray:
     """Platform corners (the main attachment points) in the body frame, shape (3, 3), m (section 5.4; ``offset_m``
     as :func:`attachment_body_m` takes it)."""

@@ -1,7 +1,10 @@
 """Wind: the air velocity that the model's right-hand side takes as an input (m/s, inertial).
 
-The wind field is uniform in space, as in the thesis. Direction 0 deg blows
-toward +X, 90 deg toward +Y (errata 15).
+The mean wind is uniform in space, as in the thesis, and so by default are the gusts (full coherence: one gust
+velocity for the whole structure). With ``Turbulence(coherence="davenport")`` the gusts differ from point to point:
+the platform's and ``points_per_cable`` along each cable each get a series, correlated by Davenport's coherence
+through the Cholesky factor of the points' coherence matrix (Veers 1988), and the graph reads an air velocity per
+point (docs/model.md N51). Direction 0 deg blows toward +X, 90 deg toward +Y (errata 15).
 
 * :class:`SteadyWind` is a constant wind: the input of the static equilibrium
   (the mean response) and the mean of every time-varying wind.
@@ -18,7 +21,7 @@ toward +X, 90 deg toward +Y (errata 15).
   numbers into an SX expression of time, so the gust history is part of the
   CasADi graph (no Python callback inside an integrator). The expression's
   parameters are the vector of :meth:`WindField.parameters`; the number of
-  harmonics (or of a series window's samples) is the only thing that shapes the graph.
+  harmonics (or of a series window's samples, and of the gust points) is the only thing that shapes the graph.
 
 Why von Karman by default: the thesis's turbulence came from the LAR aerostat
 model (its ref. [6]) and is not specified beyond "turbulence intensity, scale
@@ -44,6 +47,16 @@ SPECTRA = ("von_karman", "kaimal")
 #: how the gusts are made: "harmonics" in the graph, a "series" fed as an input, or "auto": harmonics where their
 #: history does not repeat within the run (period 1/df >= duration), else a series
 SYNTHESES = ("auto", "harmonics", "series")
+#: the gusts' spatial coherence: "full" (one gust velocity for the whole structure, the thesis's) or "davenport"
+#: (coh(d, f) = exp(-C f d / U) between points d apart: Davenport 1962, "The response of slender, line-like
+#: structures to a gusty wind", Proc. ICE 23; docs/model.md N51)
+COHERENCES = ("full", "davenport")
+#: Davenport's decay constant C: IEC 61400-1 ed. 3's coherence of the longitudinal gusts, exp(-12 sqrt((f d / U)^2
+#: + (0.12 d / L_c)^2)), without its low-frequency term (which only lowers the coherence below 0.01 Hz)
+DAVENPORT_DECAY = 12.0
+#: added to the coherence matrix's diagonal before its Cholesky factor: it is singular as f -> 0 (every point one
+#: gust), and this adds 1e-12 of each point's variance as independent noise
+COHERENCE_NUGGET = 1e-12
 #: samples of a series before its first and after its last needed time (the window's margins)
 SERIES_PAD = 4
 #: samples a chunk's window holds beyond the chunk itself (the interpolation's neighbours at both ends)
@@ -135,6 +148,12 @@ class Turbulence:
     vertical_ratio: float | None = None
     synthesis: str = "auto"
     record_s: float | None = None
+    coherence: str = "full"
+    coherence_decay: float = DAVENPORT_DECAY
+    points_per_cable: int = 1
+    #: the gust points (inertial m, the platform's first) where coherence is "davenport": set for a configuration
+    #: by :meth:`WindField.placed` (:func:`~arecibo_casadi.model.geometry.gust_points_m`)
+    points_m: tuple = ()
 
     def __post_init__(self):
         # 0 is no turbulence: leave the gusts out (issue 38 item 9: a case table took 0, which the CLI refuses)
@@ -155,12 +174,51 @@ class Turbulence:
             raise ConfigError("turbulence.synthesis", self.synthesis, "one of " + ", ".join(SYNTHESES))
         if self.record_s is not None:
             check_range("turbulence.record_s", self.record_s, 0.0, 1.0e7)
+        if self.coherence not in COHERENCES:
+            raise ConfigError("turbulence.coherence", self.coherence, "one of " + ", ".join(COHERENCES))
+        check_range("turbulence.coherence_decay", self.coherence_decay, 0.0, 1000.0, lo_open=False)
+        if not (isinstance(self.points_per_cable, int) and not isinstance(self.points_per_cable, bool)):
+            raise ConfigError("turbulence.points_per_cable", self.points_per_cable, "an integer >= 1")
+        check_range("turbulence.points_per_cable", self.points_per_cable, 1, 1000, lo_open=False)
+        if self.coherence == "davenport" and self.synthesis == "harmonics":
+            raise ConfigError(
+                "turbulence.synthesis", self.synthesis, "series or auto with coherent gusts (a series per point)"
+            )
+        # read back from a file the points are lists: hashable tuples (the series are cached by turbulence)
+        points = tuple(tuple(float(c) for c in point) for point in self.points_m)
+        if any(len(point) != 3 for point in points):
+            raise ConfigError("turbulence.points_m", self.points_m, "points of 3 coordinates, m")
+        object.__setattr__(self, "points_m", points)
+
+    @property
+    def coherent(self) -> bool:
+        """Whether the gusts differ from point to point (coherence "davenport")."""
+        return self.coherence != "full"
+
+    @property
+    def n_points(self) -> int:
+        """Gust points: 1 for full coherence, else those placed (0 until :meth:`WindField.placed`)."""
+        return len(self.points_m) if self.coherent else 1
+
+    def coherence_factor(self, f_hz, mean_speed_m_s: float) -> np.ndarray:
+        """Cholesky factors L (n_f, points, points) of the points' coherence matrices, coh = L L^T, at each
+        frequency (the same for the three components; Veers 1988, SAND88-0152: point p's gust is
+        sum_r L_pr of independent unit gusts r). coh_pq(f) = exp(-C f d_pq / U), d the points' distance."""
+        if not self.points_m:
+            raise ValueError("coherent gusts need their points: WindField.placed(config)")
+        pts = np.asarray(self.points_m)
+        d = np.linalg.norm(pts[:, None, :] - pts[None, :, :], axis=2)
+        f = np.atleast_1d(np.asarray(f_hz, dtype=float))
+        coh = np.exp(-self.coherence_decay * f[:, None, None] * d[None, :, :] / mean_speed_m_s)
+        coh = coh + COHERENCE_NUGGET * np.eye(len(pts))[None, :, :]
+        return np.linalg.cholesky(coh)
 
     def resolved(self, duration_s: float) -> Turbulence:
         """This turbulence for a run of ``duration_s``: "auto" decided, a series' record at least the run."""
         kind = self.synthesis
         if kind == "auto":
-            kind = "harmonics" if self.period_s >= duration_s * (1.0 - 1e-12) else "series"
+            covers = self.period_s >= duration_s * (1.0 - 1e-12)
+            kind = "harmonics" if covers and not self.coherent else "series"
         if kind == "harmonics":
             return replace(self, synthesis=kind, record_s=None)
         if self.record_s is not None and self.record_s < duration_s * (1.0 - 1e-12):
@@ -189,7 +247,8 @@ class Turbulence:
         return k * df, edges, n
 
     def series(self, mean: SteadyWind) -> tuple[float, float, np.ndarray]:
-        """(time of the first sample, step h, samples (3, n) in inertial axes, m/s) of the gust series.
+        """(time of the first sample, step h, samples (3 points, n) in inertial axes, point-major, m/s) of the gust
+        series (coherent gusts: one series per point, :meth:`lines`' amplitudes; else one, 3 rows).
 
         The same spectral representation as :meth:`harmonics`, on the FFT's grid: component k is
         sum_j A_kj cos(2 pi f_j (t - t_0) + phi_kj), f_j = j df, A_kj = sqrt(2 var_kj) (the exact variance of
@@ -198,19 +257,40 @@ class Turbulence:
         """
         f, edges, n = self.series_frequencies()
         h = self.sample_step_s
+        k = np.rint(f * n * h).astype(int)
+        if self.coherent:
+            local = self._local_amplitudes(mean, f, edges)  # (3, points, m)
+            spectrum = np.zeros(local.shape[:2] + (n // 2 + 1,), dtype=complex)
+            spectrum[:, :, k] = 0.5 * n * local
+            local = np.fft.irfft(spectrum, n, axis=2)
+            axes = mean.axes()
+            return -SERIES_PAD * h, h, np.concatenate([axes.T @ local[:, q, :] for q in range(local.shape[1])])
         var = self.bin_variances(mean, edges)
         phases = self._series_phases(var.shape)
         spectrum = np.zeros((3, n // 2 + 1), dtype=complex)
-        k = np.rint(f * n * h).astype(int)
         spectrum[:, k] = 0.5 * n * np.sqrt(2.0 * var) * np.exp(1j * phases)
         local = np.fft.irfft(spectrum, n, axis=1)  # x_m = sum_j A_j cos(2 pi j m / n + phi_j)
         return -SERIES_PAD * h, h, mean.axes().T @ local
+
+    def _local_amplitudes(self, mean: SteadyWind, f: np.ndarray, edges: np.ndarray) -> np.ndarray:
+        """The series' complex amplitudes A e^{i phi} at its first sample, (3 components, points, m) in the wind's
+        axes. Point 0's independent gust r = 0 has the phases of full coherence (so a coherence that tends to 1
+        tends to today's series); the other r draw theirs from a second stream."""
+        var = self.bin_variances(mean, edges)
+        first = np.sqrt(2.0 * var) * np.exp(1j * self._series_phases(var.shape))
+        n_p = self.n_points
+        rng = np.random.default_rng([self.seed, 4])
+        rest = np.exp(1j * rng.uniform(0.0, 2.0 * math.pi, (3, n_p - 1, var.shape[1])))
+        unit = np.concatenate([first[:, None, :], np.sqrt(2.0 * var)[:, None, :] * rest], axis=1)  # (3, r, m)
+        factor = self.coherence_factor(f, mean.speed_m_s)  # (m, p, r)
+        return np.einsum("jpr,krj->kpj", factor, unit)
 
     def _series_phases(self, shape) -> np.ndarray:
         return np.random.default_rng([self.seed, 3]).uniform(0.0, 2.0 * math.pi, shape)
 
     def lines(self, mean: SteadyWind) -> tuple[np.ndarray, np.ndarray]:
-        """The gusts as spectral lines: (frequencies (m,) Hz, complex amplitudes (3, m) in inertial axes, m/s) with
+        """The gusts as spectral lines: (frequencies (m,) Hz, complex amplitudes (3 points, m) in inertial axes,
+        point-major (3 rows for full coherence), m/s) with
         gust(t) = Re(sum_j W_j exp(2 pi i f_j t)), for either synthesis (a resolved one): the very history a run
         gets, as harmonics (its seed's frequencies and phases) or as the series' FFT lines (its phases, shifted to
         t = 0; the run interpolates the series linearly, which keeps sinc^2(f h) of a line's power, 97 % at f_max).
@@ -221,8 +301,11 @@ class Turbulence:
         if self.synthesis != "series":
             raise ValueError("the gusts' lines need a resolved synthesis: Turbulence.resolved(duration_s)")
         f, edges, _ = self.series_frequencies()
-        var = self.bin_variances(mean, edges)
         t0 = -SERIES_PAD * self.sample_step_s  # the series' first sample: A cos(2 pi f (t - t0) + phi)
+        if self.coherent:
+            local = self._local_amplitudes(mean, f, edges) * np.exp(-2j * math.pi * f * t0)
+            return f, np.concatenate([mean.axes().T @ local[:, q, :] for q in range(local.shape[1])])
+        var = self.bin_variances(mean, edges)
         local = np.sqrt(2.0 * var) * np.exp(1j * (self._series_phases(var.shape) - 2.0 * math.pi * f[None, :] * t0))
         return f, mean.axes().T @ local
 
@@ -344,6 +427,22 @@ class WindField:
             return self
         return replace(self, turbulence=self.turbulence.resolved(duration_s))
 
+    def placed(self, config) -> WindField:
+        """This field with coherent gusts' points placed on ``config``'s structure
+        (:func:`~arecibo_casadi.model.geometry.gust_points_m`); unchanged without them."""
+        turbulence = placed(self.turbulence, config)
+        return self if turbulence is self.turbulence else replace(self, turbulence=turbulence)
+
+    @property
+    def n_points(self) -> int:
+        """Gust points the run's graph reads (1: one gust for the whole structure)."""
+        return 1 if self.turbulence is None else self.turbulence.n_points
+
+    @property
+    def points_per_cable(self) -> int:
+        """Gust points along each chain in the graph (0: one gust for the whole structure)."""
+        return self.turbulence.points_per_cable if self.turbulence is not None and self.turbulence.coherent else 0
+
     def window_samples(self, chunk_s: float) -> int:
         """Samples of the series window that covers a chunk of ``chunk_s`` seconds (0 without a series)."""
         if not self.is_series:
@@ -375,19 +474,22 @@ class WindField:
                     f"{t_start_s:g} s of {n_window} samples lies beyond it"
                 )
             parts += [[t0 + first * h, h], samples[:, first : first + n_window].ravel()]
+            if self.n_points > 1:  # the mean at every point: each point's air velocity is its own
+                parts[0] = np.tile(parts[0], self.n_points)
         elif self.turbulence is not None:
             f, a, b = self.turbulence.harmonics(self.mean)
             parts += [f, a.ravel(), b.ravel()]
         return np.concatenate(parts)
 
-    def velocity(self, t) -> np.ndarray:
-        """Air velocity at times t (numpy, shape (len(t), 3)): the same formula as the graph's."""
+    def velocity(self, t, point: int = 0) -> np.ndarray:
+        """Air velocity at times t (numpy, shape (len(t), 3)): the same formula as the graph's, at gust ``point``
+        (0: the platform's, and the whole structure's without coherent gusts)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         w = np.tile(self.mean.vector(), (len(t), 1))
         if self.is_series:
             t0, h, samples = self._series
             grid = t0 + h * np.arange(samples.shape[1])
-            w = w + np.column_stack([np.interp(t, grid, samples[c]) for c in range(3)])
+            w = w + np.column_stack([np.interp(t, grid, samples[3 * point + c]) for c in range(3)])
         elif self.turbulence is not None:
             f, a, b = self.turbulence.harmonics(self.mean)
             arg = 2.0 * math.pi * np.outer(t, f)
@@ -395,6 +497,26 @@ class WindField:
         if self.ramp is not None:
             w = w * self.ramp.factor(t)[:, None]
         return w
+
+
+def coherence_text(turbulence: Turbulence | None) -> str:
+    """The gusts' coherence in words, for a report's or a command's header."""
+    if turbulence is None or not turbulence.coherent:
+        return "one gust for the whole structure"
+    return (
+        f"Davenport coherence (C = {turbulence.coherence_decay:g}) over {turbulence.n_points} gust points "
+        f"({turbulence.points_per_cable} per cable)"
+    )
+
+
+def placed(turbulence: Turbulence | None, config) -> Turbulence | None:
+    """``turbulence`` with its coherent gusts' points on ``config``'s structure (unchanged for full coherence)."""
+    if turbulence is None or not turbulence.coherent:
+        return turbulence
+    from arecibo_casadi.model.geometry import gust_points_m
+
+    points = tuple(tuple(float(c) for c in pt) for pt in gust_points_m(config, turbulence.points_per_cable))
+    return turbulence if points == turbulence.points_m else replace(turbulence, points_m=points)
 
 
 @functools.lru_cache(maxsize=32)
@@ -411,38 +533,43 @@ def _series_of(turbulence: Turbulence, mean: SteadyWind) -> tuple[float, float, 
     return turbulence.series(mean)
 
 
-def n_wind_parameters(n_harmonics: int, n_window: int = 0) -> int:
-    """The length of the wind parameters: mean and ramp, 7 per harmonic, a window's start, step and samples."""
-    return 5 + (7 * n_harmonics if n_harmonics else 0) + (2 + 3 * n_window if n_window else 0)
+def n_wind_parameters(n_harmonics: int, n_window: int = 0, n_points: int = 1) -> int:
+    """The length of the wind parameters: mean (3 per gust point) and ramp, 7 per harmonic, a window's start, step
+    and samples (3 per point)."""
+    return 3 * n_points + 2 + (7 * n_harmonics if n_harmonics else 0) + (2 + 3 * n_points * n_window if n_window else 0)
 
 
 @functools.lru_cache(maxsize=8)
-def _window_interpolant(n_window: int) -> ca.Function:
-    """Piecewise-linear interpolation (3 components) on the grid 0..n_window-1, its values a parameter."""
-    return ca.interpolant("gust_window", "linear", [list(range(n_window))], 3)
+def _window_interpolant(n_window: int, n_values: int = 3) -> ca.Function:
+    """Piecewise-linear interpolation (``n_values`` components) on the grid 0..n_window-1, its values a parameter."""
+    name = "gust_window" if n_values == 3 else f"gust_window_{n_values}"
+    return ca.interpolant(name, "linear", [list(range(n_window))], n_values)
 
 
-def wind_expression(t: ca.SX, theta: ca.SX, n_harmonics: int, n_window: int = 0) -> ca.SX:
-    """SX air velocity (3,) at time ``t`` from the parameters ``theta`` of :meth:`WindField.parameters`.
+def wind_expression(t: ca.SX, theta: ca.SX, n_harmonics: int, n_window: int = 0, n_points: int = 1) -> ca.SX:
+    """SX air velocity (3 per gust point, point-major) at time ``t`` from the parameters ``theta`` of
+    :meth:`WindField.parameters` (``n_points`` > 1: coherent gusts, a series per point).
 
     The ramp factor is clip((t - start) / (end - start), 0, 1); a field without
     ramp stores (start, end) = (-2, -1), which gives 1 for every t >= 0. A series window (``n_window`` samples
     from time t_w at step h) is interpolated linearly in (t - t_w) / h, as ``numpy.interp`` in :meth:`velocity`.
     """
-    mean = theta[0:3]
-    start, end = theta[3], theta[4]
+    m = 3 * n_points
+    mean = theta[0:m]
+    start, end = theta[m], theta[m + 1]
     w = mean
+    o = m + 2
     if n_harmonics:
         n = n_harmonics
-        f = theta[5 : 5 + n]
-        a = ca.reshape(theta[5 + n : 5 + 4 * n], n, 3).T  # numpy's row-major (3, n) ravel, read back
-        b = ca.reshape(theta[5 + 4 * n : 5 + 7 * n], n, 3).T
+        f = theta[o : o + n]
+        a = ca.reshape(theta[o + n : o + 4 * n], n, 3).T  # numpy's row-major (3, n) ravel, read back
+        b = ca.reshape(theta[o + 4 * n : o + 7 * n], n, 3).T
         arg = 2.0 * math.pi * f * t
         w = w + ca.mtimes(a, ca.cos(arg)) + ca.mtimes(b, ca.sin(arg))
     if n_window:
-        t_w, h = theta[5], theta[6]
-        # numpy's row-major (3, n) ravel, read back as the interpolant's values (the 3 components of a point first)
-        values = ca.vec(ca.reshape(theta[7 : 7 + 3 * n_window], n_window, 3).T)
-        w = w + _window_interpolant(n_window)((t - t_w) / h, values)
+        t_w, h = theta[o], theta[o + 1]
+        # numpy's row-major (3 points, n) ravel, read back as the interpolant's values (a sample's rows first)
+        values = ca.vec(ca.reshape(theta[o + 2 : o + 2 + m * n_window], n_window, m).T)
+        w = w + _window_interpolant(n_window, m)((t - t_w) / h, values)
     ramp = ca.fmin(ca.fmax((t - start) / (end - start), 0.0), 1.0)
     return ramp * w

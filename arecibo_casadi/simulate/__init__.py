@@ -176,7 +176,8 @@ def simulate(
     check_inputs(config)
     n_out = output_steps(duration_s, output_step_s)
     # "auto" gusts decided for this run: harmonics where they do not repeat within it, else a series
-    wind_field = as_wind_field(wind).resolved(duration_s)
+    # coherent gusts' points placed on this configuration's structure
+    wind_field = as_wind_field(wind).resolved(duration_s).placed(config)
     backend = get_backend(integrator)
     options = SolverOptions(rtol=rtol, atol=atol, step_s=step_s, max_order=max_order, jit=jit, max_steps=max_steps)
     backend.check_options(options, output_step_s)
@@ -208,7 +209,15 @@ def simulate(
 
     heated = temperature_direction(config)[0] if temperature_ramp is not None else ()
     ramped = ramped_parameters(structure.parameter_layout, track is not None, heated, controller is not None)
-    problem = build_problem(ProblemShape(structure, wind_field.n_harmonics, n_window=n_window, ramped=ramped))
+    problem = build_problem(
+        ProblemShape(
+            structure,
+            wind_field.n_harmonics,
+            n_window=n_window,
+            ramped=ramped,
+            points_per_cable=wind_field.points_per_cable,
+        )
+    )
     # the parameters the reference holds at: the 'height' jacks keep the tension it solved (they act slowly)
     p = run_parameters(reference, extra_damping_per_s)
     inputs, x_start = _operation(

@@ -130,14 +130,21 @@ def simulation(
     turbulent: bool,
     n_harmonics: int = 200,
     compiled: bool = False,
+    gusts=None,
 ) -> Estimate:
     """A time run of ``config``'s real structure with ``integrator`` (and ``n_harmonics`` gust harmonics);
-    ``compiled``: its loop compiled (``jit``), where a figure for that is known."""
+    ``compiled``: its loop compiled (``jit``), where a figure for that is known. ``gusts``: the run's resolved
+    :class:`~arecibo_casadi.model.wind.Turbulence`, whose coherent series (one per gust point) are counted in the
+    memory."""
     _check_times(duration_s, output_step_s)
     samples = int(min(duration_s / output_step_s, 1e18)) + 1
     nx = n_states(config)
     # states (nx per sample), their mapped outputs and the frame (about 60 columns), a few copies at once
     memory = samples * (nx + 60) * 8.0 * 3
+    if gusts is not None and gusts.coherent and gusts.synthesis == "series":
+        # the points' series (3 rows each, 8 bytes) and their complex spectra (16 bytes a line) while it is made
+        n_series = gusts.series_frequencies()[2]
+        memory += 3 * max(gusts.n_points, 1) * n_series * (8.0 + 16.0)
     a, p = _SIM_COST.get(integrator, _SIM_COST["cvodes-bdf"])
     if compiled:
         a, p = _SIM_COST_COMPILED.get(integrator, (a, p))

@@ -290,6 +290,12 @@ def _failure_wind(wind, duration_s: float) -> WindField:
     the transient; gusts act from 0); gusts as harmonics (ConfigError for a series)."""
     given = as_wind_field(wind)
     field_ = WindField(mean=given.mean, ramp=None, turbulence=given.turbulence)
+    if field_.turbulence is not None and field_.turbulence.coherent:
+        raise ConfigError(
+            "turbulence.coherence",
+            field_.turbulence.coherence,
+            "'full' in a failure run (its gusts are harmonics in the graph: one gust for the whole structure)",
+        )
     if field_.turbulence is not None:
         field_ = field_.resolved(duration_s)
         if field_.is_series:

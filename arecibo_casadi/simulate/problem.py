@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from arecibo_casadi.model.assemble import Structure, build_system
+from arecibo_casadi.model.assemble import Structure, build_system, build_zoned
 from arecibo_casadi.model.geometry import TOWER_ANGLES_RAD
 from arecibo_casadi.model.wind import n_wind_parameters, wind_expression
 
@@ -64,6 +64,13 @@ class ProblemShape:
     event_chains: tuple[int, ...] = ()
     n_window: int = 0  #: samples of a gust series' window per chunk (0: no series)
     ramped: tuple[str, ...] = ()  #: model parameters that ramp linearly within a chunk (their rates are in P)
+    #: gust points along each chain where the gusts are coherent (0: one gust for the whole structure)
+    points_per_cable: int = 0
+
+    @property
+    def n_points(self) -> int:
+        """Gust points the graph reads: the platform's and ``points_per_cable`` along each chain (1 without)."""
+        return 1 + len(self.structure.chain_towers) * self.points_per_cable if self.points_per_cable else 1
 
 
 @dataclass(frozen=True)
@@ -182,7 +189,7 @@ def event_parameters(p, t, events, shape: ProblemShape):
 def build_problem(shape: ProblemShape) -> Problem:
     system = build_system(shape.structure)
     nx = system.nx
-    n_wind = n_wind_parameters(shape.n_harmonics, shape.n_window)
+    n_wind = n_wind_parameters(shape.n_harmonics, shape.n_window, shape.n_points)
     n_p = shape.structure.parameter_layout.size
     n_ev = len(EVENT_FIELDS) * len(shape.event_chains)
     n_ramp = len(shape.ramped)
@@ -202,8 +209,11 @@ def build_problem(shape: ProblemShape) -> Problem:
         for i, name in enumerate(shape.ramped):
             shift[index[name]] = rates[i] * t  # in the chunk's local time: p holds the value at its start
         p = p + ca.vertcat(*shift)
-    w = wind_expression(t_offset + t, theta, shape.n_harmonics, shape.n_window)
-    ode_expr = system.rhs(x_ref + z, w, p)
+    w = wind_expression(t_offset + t, theta, shape.n_harmonics, shape.n_window, shape.n_points)
+    if shape.points_per_cable:  # coherent gusts: an air velocity per gust point
+        ode_expr = build_zoned(shape.structure, shape.points_per_cable).rhs(x_ref + z, w, p)
+    else:
+        ode_expr = system.rhs(x_ref + z, w, p)
     ode = ca.Function("ode", [z, t, P], [ode_expr], ["z", "t", "P"], ["zdot"])
     jac = ca.Function("ode_jac", [z, t, P], [ca.jacobian(ode_expr, z)], ["z", "t", "P"], ["jac"])
     return Problem(shape, nx, n_wind, z, t, P, ode_expr, ode, jac)

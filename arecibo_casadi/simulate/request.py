@@ -44,6 +44,9 @@ RUN_FIELDS: dict[str, tuple[str, str, type]] = {
     "turbulence.n_harmonics": ("n_harmonics", "--harmonics", int),
     "turbulence.max_frequency_hz": ("max_frequency_hz", "--max-frequency", float),
     "turbulence.synthesis": ("synthesis", "--gust-synthesis", str),
+    "turbulence.coherence": ("coherence", "--coherence", str),
+    "turbulence.coherence_decay": ("coherence_decay", "--coherence-decay", float),
+    "turbulence.points_per_cable": ("points_per_cable", "--gust-points-per-cable", int),
     "solver.integrator": ("integrator", "--integrator", str),
     "solver.rtol": ("rtol", "--rtol", float),
     "solver.atol": ("atol", "--atol", float),
@@ -56,8 +59,18 @@ RUN_FIELDS: dict[str, tuple[str, str, type]] = {
     "operation.controller": ("controller", "--controller", str),
     "operation.sensors": ("sensors", "--sensors", str),
 }
+#: the request's attributes that are :class:`~arecibo_casadi.model.wind.Turbulence`'s fields of the same name
+TURBULENCE_NAMES = tuple(
+    a for k, (a, _, _) in RUN_FIELDS.items() if k.startswith("turbulence.") and a != "turbulence_intensity"
+)
 #: the argparse destination of each attribute (the flag's name with dashes as underscores, except these)
-_DESTS = {"ramp": "no_ramp", "n_harmonics": "harmonics", "synthesis": "gust_synthesis", "step_s": "step"}
+_DESTS = {
+    "ramp": "no_ramp",
+    "n_harmonics": "harmonics",
+    "synthesis": "gust_synthesis",
+    "step_s": "step",
+    "points_per_cable": "gust_points_per_cable",
+}
 
 
 @dataclass(frozen=True)
@@ -86,6 +99,11 @@ class RunRequest:
     n_harmonics: int | None = None
     max_frequency_hz: float | None = None
     synthesis: str | None = None
+    #: the gusts' spatial coherence (:data:`~arecibo_casadi.model.wind.COHERENCES`), Davenport's decay constant
+    #: and the gust points along each cable
+    coherence: str | None = None
+    coherence_decay: float | None = None
+    points_per_cable: int | None = None
     integrator: str | None = None
     rtol: float | None = None
     atol: float | None = None
@@ -204,9 +222,7 @@ class RunRequest:
         turbulence = None
         if self.turbulence_intensity is not None:
             given = {
-                f.name: getattr(self, f.name)
-                for f in dataclasses.fields(Turbulence)
-                if f.name in ("length_scale_m", "spectrum", "seed", "n_harmonics", "max_frequency_hz", "synthesis")
+                f.name: getattr(self, f.name) for f in dataclasses.fields(Turbulence) if f.name in TURBULENCE_NAMES
             }
             turbulence = Turbulence(
                 intensity=self.turbulence_intensity, **{k: v for k, v in given.items() if v is not None}
