@@ -113,28 +113,15 @@ def spectral_table(quick: bool = False, duration_s: float = DURATION_S) -> pd.Da
 
 
 def seed_cases(seeds: int, duration_s: float = DURATION_S) -> pd.DataFrame:
-    """The nonlinear check's case table: one row per seed (the Monte Carlo study's run settings)."""
-    return pd.DataFrame(
-        [
-            {
-                "preset": "original",
-                "wind_speed_m_s": SPEED_M_S,
-                "turbulence_intensity": INTENSITY,
-                "seed": seed,
-                "gust_synthesis": "series",
-                "coherence": "davenport",
-                "gust_points_per_cable": SEED_POINTS,
-                "duration_s": duration_s,
-                "output_step_s": 0.1,
-                "integrator": "radau5-adaptive",
-                "jit": True,
-                "start": "stationary",
-                "linear_twin": True,
-                "outputs": "all",
-            }
-            for seed in range(seeds)
-        ]
+    """The nonlinear check's case table: the Monte Carlo study's rows of the case (its run settings: stationary
+    start, series gusts, the compiled radau5-adaptive, the linear twin), with the gusts coherent."""
+    from arecibo_casadi.studies.monte_carlo import cases_monte_carlo
+
+    cases = cases_monte_carlo(seeds=seeds, duration_s=duration_s)
+    case = (
+        (cases.preset == "original") & (cases.wind_speed_m_s == SPEED_M_S) & (cases.turbulence_intensity == INTENSITY)
     )
+    return cases[case].assign(coherence="davenport", gust_points_per_cable=SEED_POINTS).reset_index(drop=True)
 
 
 def paired_table(seeds: pd.DataFrame, spectral: pd.DataFrame) -> pd.DataFrame:
