@@ -28,6 +28,9 @@ import numpy as np
 import pandas as pd
 
 SEEDS_CSV = Path("docs") / "results" / "monte_carlo_seeds.csv"
+#: issue 37's goal for the spectral extremes: within 5 % of the nonlinear model's expected maxima (a tighter
+#: tolerance than the Monte Carlo study's 10 %, judged by the same rule)
+EXTREME_GOAL = 0.05
 #: the thesis's metrics (s. 6.2) and the feed's, reported first
 HEADLINE = (
     "error_in_fp_m",
@@ -137,6 +140,14 @@ def compute(seeds_csv: Path) -> dict:
                         paired["paired_max_hi"],
                         MAX_TOLERANCE,
                     ),
+                    # issue 37's goal for the spectral extremes: within 5 % of the nonlinear model's
+                    "max_verdict_paired_5": _verdict(
+                        spec_exc,
+                        paired["paired_max_excursion"],
+                        paired["paired_max_lo"],
+                        paired["paired_max_hi"],
+                        EXTREME_GOAL,
+                    ),
                 }
             )
     return {"table": pd.DataFrame(rows), "wall_s": time.perf_counter() - t0}
@@ -211,6 +222,12 @@ def present(res: dict, out: Path) -> Path:
         "against the spectral windowed rms on the same pairs: "
         f"{_counts(grid, 'twin_rms_verdict')}. The paired estimate does not carry the grid: the twin and the "
         "nonlinear run share it, and their difference is added to the spectral value.",
+        "",
+        f"**The extremes at issue 37's {100 * EXTREME_GOAL:g} %** (the same rule, the paired estimate of the "
+        f"expected maximum's excursion): {_counts(t, 'max_verdict_paired_5')}; the thesis's and the feed's metrics "
+        f"{_counts(head, 'max_verdict_paired_5')}. The spectral excursion over the paired estimate spans "
+        f"{(t.spectral_max_excursion / t.paired_max_excursion).min():.3f} to "
+        f"{(t.spectral_max_excursion / t.paired_max_excursion).max():.3f}.",
         "",
         f"**The seeds alone** (no pairing): rms against the stationary spectral rms {_counts(t, 'rms_verdict')}, "
         f"against the windowed {_counts(t, 'rms_verdict_windowed')}; maxima {_counts(t, 'max_verdict')}.",
