@@ -225,6 +225,7 @@ def test_exit_6_a_finished_run_is_never_lost(tmp_path, capsys, monkeypatch):
     assert "No space left" in line and os.path.exists(os.path.join(fallback, "summary.json"))
 
 
+@pytest.mark.study  # runs a study end to end in quick mode
 def test_exit_7_study_with_failed_cases_and_keep_going(tmp_path, monkeypatch, capsys):
     import arecibo_casadi.sweep as sweep
 
@@ -364,6 +365,7 @@ def test_settle_honours_duration_and_wind(capsys):
     assert windy["wind_speed_m_s"] == 30.0 and windy["final_cm_m"][0] > calm["final_cm_m"][0] + 1e-3
 
 
+@pytest.mark.study  # runs a study end to end in quick mode
 def test_study_writes_to_its_own_folder_and_removes_stale_files(tmp_path, monkeypatch, capsys):
     """`arecibo study NAME` defaults to arecibo-results/NAME (never docs/results); a rerun into a folder says what
     it replaces and removes the files its previous run wrote that this one did not."""
@@ -403,6 +405,7 @@ def test_jit_without_a_compiler_is_one_line(monkeypatch, capsys):
     assert "no C compiler" in _one_line(capsys.readouterr().err)
 
 
+@pytest.mark.study  # runs a study end to end in quick mode
 def test_two_studies_cannot_write_into_one_folder_at_once(tmp_path):
     """What a study wrote is told by the files that changed while it ran, so a second writer is refused before it
     runs (exit 2), and a lock left by a dead process is taken over."""
