@@ -222,6 +222,7 @@ def present(res: dict, out: Path) -> Path:
     )
     paired.to_csv(out / "coherence_paired.csv", index=False)
     presets = sorted(set(spectral.preset), key=PRESETS.index)
+    spectral = spectral.assign(excursion=spectral.expected_max - spectral["mean"])  # the tables' own column
     lines = [
         "# Coherent gusts: a gust per point against one for the whole structure (issue 37 item 4)",
         "",
@@ -232,16 +233,9 @@ def present(res: dict, out: Path) -> Path:
         "",
     ]
     for preset in presets:
-        for column, what in (("rms", "rms"), ("expected_max", "expected maximum")):
+        # the expected maximum as its excursion above the mean: what the gusts add
+        for column, what in (("rms", "rms"), ("excursion", "expected maximum's excursion above the mean")):
             t = _ratios(spectral, preset, 5, POINTS, column)
-            if column == "expected_max":  # the excursion above the mean: what the gusts add
-                sel = spectral[(spectral.preset == preset) & (spectral.n_elements == 5)]
-                mean = sel[sel.coherence == "full"].set_index("metric")["mean"].reindex(t.index)
-                t["full"] = t["full"] - mean
-                for pts in POINTS:
-                    d = sel[(sel.coherence == "davenport") & (sel.points_per_cable == pts)].set_index("metric")
-                    t[f"{pts} per cable"] = (d.expected_max - d["mean"]).reindex(t.index) / t["full"]
-                what = "expected maximum's excursion above the mean"
             lines += [f"## {preset}: the {what}", "", markdown_table(t.reset_index(), floatfmt=".4g"), ""]
         sel = spectral[(spectral.preset == preset) & (spectral.n_elements == 5)]
         r = _ratios(spectral, preset, 5, POINTS, "rms")
