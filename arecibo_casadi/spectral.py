@@ -432,7 +432,7 @@ class SpectralResponse:
                 raise ConfigError(name, v, "an integer >= 2")
         cfg = self.config
         state, w, p, V = self.linear_point
-        per_cable = self.turbulence.points_per_cable if self.turbulence.coherent else 0
+        per_cable = self.turbulence.graph_points_per_cable
         y0, C, D = (np.asarray(m) for m in metric_linearisation(structure_of(cfg), per_cable)(state, w, p))
         y0 = y0.ravel()
         lam, _, right, _ = self.modal_form
@@ -658,7 +658,7 @@ def spectral_response(
     t0 = time.perf_counter()
     structure = structure_of(config)
     turbulence = placed(turbulence, config)  # coherent gusts: their points on this structure
-    per_cable = turbulence.points_per_cable if turbulence.coherent else 0
+    per_cable = turbulence.graph_points_per_cable
     p = np.array(equilibrium_parameters(eq), dtype=float)
     p[structure.parameter_layout.index["extra_damping_per_s"]] = extra_damping_per_s
     A, B, C, D = (np.asarray(m) for m in linearisation(structure, per_cable)(eq.state, wind.vector(), p))

@@ -11,7 +11,8 @@ A case is one row of a pandas DataFrame. Columns it understands:
   series; docs/model.md N39), ``coherence`` (``full``: one gust for the whole structure; ``davenport``: a gust
   series per point, docs/model.md N51), ``coherence_decay`` and ``gust_points_per_cable``;
 * the run: ``dynamic`` (True: a wind run as well as the steady equilibrium),
-  ``duration_s`` (70), ``output_step_s`` (0.1), ``integrator`` (``rk4``), ``jit`` (False: True compiles the
+  ``duration_s`` (70), ``output_step_s`` (0.1), ``integrator`` (``rk4``), ``rtol`` and ``atol`` (none: the
+  integrator's defaults; adaptive integrators only), ``jit`` (False: True compiles the
   integrator, for those that can be, see :class:`~arecibo_casadi.simulate.integrators.SolverOptions`),
   ``start`` (``rest``: the thesis's ramp from the zero-wind equilibrium; ``mean_wind``: from the steady-wind
   equilibrium under the full wind), ``outputs`` (``thesis``: :data:`RESULT_METRICS`; ``all``: every metric of the
@@ -97,6 +98,8 @@ RUN_COLUMNS = {
     "duration_s": 70.0,
     "output_step_s": 0.1,
     "integrator": DEFAULT_INTEGRATORS["case table"],
+    "rtol": None,
+    "atol": None,
     "jit": False,
     "start": "rest",
     "outputs": "thesis",
@@ -112,7 +115,7 @@ OUTPUT_SETS = ("thesis", "all")
 EXCEEDANCE_METRICS = ("error_in_fp_m", "error_out_fp_m", "pointing_accuracy_m")
 #: labels carried through a sweep untouched (also any column starting with ``meta.``)
 META_COLUMNS = ("label", "test", "variable", "case", "group", "note")
-#: columns whose values must be whole numbers: the configuration's integer fields and two run settings
+#: columns whose values must be whole numbers: the configuration's integer fields and three run settings
 INTEGER_COLUMNS = integer_fields() | {"seed", "n_harmonics", "gust_points_per_cable"}
 RESULT_METRICS = (
     "error_in_fp_m",
@@ -315,6 +318,8 @@ NUMBER_COLUMNS = (
     "exceedance_limit_m",
     "statistics_from_s",
     "extra_damping_per_s",
+    "rtol",
+    "atol",
 )
 
 
@@ -356,8 +361,10 @@ def _check_run(spec: dict, row: dict | None = None) -> float:
     if not spec["dynamic"]:
         return 0.0
     output_steps(float(spec["duration_s"]), float(spec["output_step_s"]))
-    if spec["jit"]:
-        backend.check_options(SolverOptions(jit=True), float(spec["output_step_s"]))
+    if spec["jit"] or spec["rtol"] is not None or spec["atol"] is not None:
+        # the options' own ranges and the integrator's refusals (tolerances of a fixed-step integrator)
+        tolerances = {k: float(spec[k]) for k in ("rtol", "atol") if spec[k] is not None}
+        backend.check_options(SolverOptions(jit=bool(spec["jit"]) or None, **tolerances), float(spec["output_step_s"]))
     turbulent = gusts is not None
     estimate = budget.simulation(
         _config(spec),
@@ -449,12 +456,11 @@ def _check_wind(spec: dict, row: dict):
             for col in ("coherence_decay", "gust_points_per_cable"):
                 if _given(row, col):
                     raise ConfigError(col, row[col], "given with coherence = davenport only (the gusts are one)")
-        gusts = _gusts(spec).resolved(float(spec["duration_s"]))
-        if gusts.coherent:  # the points on the case's structure (its n_elements bounds points_per_cable)
-            from arecibo_casadi.model.wind import placed
+        from arecibo_casadi.model.wind import placed
 
-            gusts = placed(gusts, _config(spec))
-        return gusts
+        # coherent gusts' points on the case's structure (its n_elements bounds points_per_cable; placed() leaves
+        # one gust for the whole structure as it is)
+        return placed(_gusts(spec).resolved(float(spec["duration_s"])), _config(spec))
     for col in TURBULENCE_COLUMNS:
         if _given(row, col):
             raise ConfigError(col, row[col], "given with turbulence_intensity only (it shapes the gusts)")
@@ -571,6 +577,8 @@ def run_request(spec: dict, wind):
         wind_speed_m_s=float(wind.speed_m_s),
         wind_direction_deg=float(wind.direction_deg),
         integrator=spec["integrator"],
+        rtol=None if spec["rtol"] is None else float(spec["rtol"]),
+        atol=None if spec["atol"] is None else float(spec["atol"]),
         jit=bool(spec["jit"]),
         extra_damping_per_s=float(spec["extra_damping_per_s"]),
         **gusts,

@@ -60,7 +60,9 @@ def _run(args) -> int:
     turbulence = Turbulence(intensity=0.1)
     spectral_response(cfg, wind, turbulence, duration_s=duration)  # the build, not timed
     ac.simulate(cfg, WindField(mean=wind, ramp=None, turbulence=turbulence), 20.0, reference=eq0, x0=static.state)
-    spectral_s, run_s = [], []
+    from arecibo_casadi.studies.monte_carlo import ATOL, RTOL
+
+    spectral_s, run_s, loose_s = [], [], []
     for seed in range(args.rounds):
         t = time.perf_counter()
         spectral_response(cfg, wind, turbulence, duration_s=duration)
@@ -69,7 +71,11 @@ def _run(args) -> int:
         t = time.perf_counter()
         ac.simulate(cfg, field, duration, reference=eq0, x0=static.state)
         run_s.append(time.perf_counter() - t)
-    spec, run = statistics.median(spectral_s), statistics.median(run_s)
+        t = time.perf_counter()
+        ac.simulate(cfg, field, duration, reference=eq0, x0=static.state, rtol=RTOL, atol=ATOL)
+        loose_s.append(time.perf_counter() - t)
+    spec, run, loose = (statistics.median(x) for x in (spectral_s, run_s, loose_s))
+    accuracy = _tolerance_rows(ac, WindField, Turbulence, wind, duration, RTOL, ATOL)
 
     from arecibo_casadi.studies.monte_carlo import cases_monte_carlo
 
@@ -86,7 +92,8 @@ def _run(args) -> int:
     per_1000 = mc_wall * 1000.0 / args.seeds
     rows = [
         ("spectral_response (one case, after the build)", spec, duration / spec),
-        ("one 600 s turbulent run (radau5-adaptive)", run, duration / run),
+        ("one 600 s turbulent run (radau5-adaptive, rtol 1e-6, atol 1e-8)", run, duration / run),
+        (f"the same at the Monte Carlo's rtol {RTOL:g}, atol {ATOL:g}", loose, duration / loose),
         (f"Monte Carlo, {args.seeds} seeds on {args.workers} workers", mc_wall, args.seeds * duration / mc_wall),
     ]
     head = f"original, 10 m/s, intensity 0.1, 5 elements; {args.rounds} rounds, interleaved; {os.cpu_count()} cores"
@@ -111,6 +118,9 @@ def _run(args) -> int:
     line = "; ".join(f"goal: {what}: {'met' if ok else 'missed'} ({shown})" for what, ok, shown in goals)
     print(line)
     print(f"the spectral analysis against one run: {run / spec:.0f} times faster")
+    print("the tolerance's cost against rtol 1e-9 (seed 0): preset rtol atol steps newton rejected rms max x")
+    for r in accuracy:
+        print(" ".join(f"{v:.3g}" if isinstance(v, float) else str(v) for v in r.values()))
     if args.out:
         md = [
             "# Benchmark: wind statistics, frequency domain against time domain",
@@ -124,13 +134,58 @@ def _run(args) -> int:
             "|---|---|---|",
             *[f"| {n} | {w:.4f} | {r:.1f} |" for n, w, r in rows],
             "",
-            f"The spectral analysis is {run / spec:.0f} times faster than one 600 s run of the case.",
+            f"The spectral analysis is {run / spec:.0f} times faster than one 600 s run of the case. The Monte "
+            f"Carlo runs at rtol {RTOL:g}, atol {ATOL:g} (studies/monte_carlo.py's RTOL, ATOL): {run / loose:.2f} "
+            "times faster than the default. What the looser tolerance costs, against a run of the same seed (0) "
+            "at rtol 1e-9, atol 1e-11, over every metric of the run (its standard deviation the scale):",
+            "",
+            "| preset | rtol | atol | steps | Newton iterations | rejected | max abs(rms / rms_ref - 1) | "
+            "max abs(max - max_ref) / std | max abs(x - x_ref) / std |",
+            "|---|---|---|---|---|---|---|---|---|",
+            *[
+                f"| {r['preset']} | {r['rtol']:g} | {r['atol']:g} | {r['steps']} | {r['newton']} | {r['rejected']} "
+                f"| {r['rms']:.2e} | {r['max']:.2e} | {r['x']:.2e} |"
+                for r in accuracy
+            ],
             "",
             f"{line[0].upper() + line[1:]}.",
             "",
         ]
         Path(args.out).write_text("\n".join(md))
     return 0
+
+
+def _tolerance_rows(ac, WindField, Turbulence, wind, duration, rtol, atol) -> list[dict]:
+    """For each preset of the Monte Carlo: a 600 s run of seed 0 at the default tolerance and at (rtol, atol),
+    each against the same run at 1e-9: the rms, the maxima and the histories over every metric, relative to the
+    reference's standard deviation (the rms relative to itself)."""
+    import numpy as np
+
+    out = []
+    field = WindField(mean=wind, ramp=None, turbulence=Turbulence(intensity=0.1, seed=0, synthesis="series"))
+    for preset in ("original", "upgraded_as_built"):
+        cfg = ac.get_preset(preset)
+        eq0 = ac.solve_equilibrium(cfg)
+        x0 = ac.solve_equilibrium(cfg, wind, reference=eq0).state
+        ref = ac.simulate(cfg, field, duration, reference=eq0, x0=x0, rtol=1e-9, atol=1e-11).frame
+        names = [c for c in ref.columns if c != "time_s" and float(ref[c].std()) > 0]
+        for tols in ((None, None), (rtol, atol)):
+            sim = ac.simulate(cfg, field, duration, reference=eq0, x0=x0, rtol=tols[0], atol=tols[1])
+            df, std = sim.frame, ref[names].std()
+            out.append(
+                {
+                    "preset": preset,
+                    "rtol": sim.stats["rtol"],
+                    "atol": sim.stats["atol"],
+                    "steps": sim.stats["n_steps"],
+                    "newton": sim.stats["newton_iterations"],
+                    "rejected": sim.stats["n_error_test_failures"],
+                    "rms": float(np.max(np.abs(df[names].std() / std - 1.0))),
+                    "max": float(np.max(np.abs(df[names].max() - ref[names].max()) / std)),
+                    "x": float(np.max(np.max(np.abs(df[names] - ref[names])) / std)),
+                }
+            )
+    return out
 
 
 if __name__ == "__main__":

@@ -132,6 +132,24 @@ MUTATIONS = [
         "if (err >= 1.0 && ist[I_FIRST]) {",
     ),
     (
+        "compiled RADAU5 loop: steps cross the gusts' kinks",
+        "arecibo_casadi/simulate/radau5_kernel.c",
+        "  if (!(kink_dt > 0.0)) return h;",
+        "  return h;",
+    ),
+    (
+        "RADAU5 reference: steps cross the gusts' kinks",
+        "arecibo_casadi/simulate/radau.py",
+        "    if kinks is None or not kinks[1] > 0.0:\n        return h",
+        "    if True:\n        return h",
+    ),
+    (
+        "the run loop does not tell the integrator where the gusts' slope jumps",
+        "arecibo_casadi/simulate/run.py",
+        "runner.kinks = self.wind.kinks(t0) if self.wind is not None else None",
+        "runner.kinks = None",
+    ),
+    (
         "a broken cable keeps half its force",
         "arecibo_casadi/simulate/problem.py",
         "area[j] = area[j] - a_k * ramp",

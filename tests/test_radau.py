@@ -302,3 +302,88 @@ def test_the_compiled_loop_runs_the_model_in_chunks_as_the_python_one_does():
     for key, rel in (("n_steps", 0.03), ("n_rhs_evals", 0.03), ("n_lin_setups", 0.06)):
         assert c.stats[key] == pytest.approx(py.stats[key], rel=rel), (key, c.stats[key], py.stats[key])
     assert np.max(np.abs(c.states - py.states)) < 1e-7
+
+
+# --------------------------------------------------------------------------- kinks (a gust series' samples)
+
+KINK_STEP = 0.05  # s: the spacing of a gust series' samples at 2 Hz (Turbulence.sample_step_s)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_to_kink_never_crosses_a_kink_and_splits_the_gap_into_equal_steps(seed):
+    from arecibo_casadi.simulate.radau import to_kink
+
+    rng = np.random.default_rng(seed)
+    first = rng.uniform(-1.0, 1.0)
+    for _ in range(200):
+        t, h = rng.uniform(0.0, 10.0), rng.uniform(1e-4, 0.2)
+        s = to_kink(t, h, (first, KINK_STEP))
+        nxt = first + (np.floor((t - first) / KINK_STEP + 1e-9) + 1) * KINK_STEP
+        gap = nxt - t
+        assert 0 < s <= h * (1 + 1e-12)
+        assert gap / s == pytest.approx(round(gap / s), abs=1e-9)  # whole steps to the kink, none across it
+        assert round(gap / s) == int(np.ceil(gap / h - 1e-9))  # as many as clipping at the kink would take
+    assert to_kink(0.3, 0.07, None) == 0.07
+    # the step of the LU in hand is kept where it divides the gap and the split is within the keep window of it
+    assert to_kink(0.0, 0.03, (0.0, KINK_STEP), keep=0.025, keep_step=(0.8, 1.5)) == 0.025
+    assert to_kink(0.0, 0.03, (0.0, KINK_STEP), keep=0.0125, keep_step=(0.8, 1.5)) == 0.025  # 2 x: not kept
+
+
+def _kinked_oscillator():
+    """x'' + 2 zeta w x' + w^2 x = u(t), u through random samples every KINK_STEP, linearly (as a gust series):
+    (ode, jac, p, samples' first time, numpy right-hand side)."""
+    n = 41
+    values = np.random.default_rng(7).normal(size=n)
+    w, zeta = 2 * np.pi, 0.02
+    x, t, p = ca.SX.sym("x", 2), ca.SX.sym("t"), ca.SX.sym("p", n)
+    u = ca.interpolant("u", "linear", [list(range(n))], 1)(t / KINK_STEP, p)
+    ode, jac = _functions(ca.vertcat(x[1], u - 2 * zeta * w * x[1] - w**2 * x[0]), x, t, p)
+    grid = KINK_STEP * np.arange(n)
+
+    def f(tt, y):
+        return np.array([y[1], np.interp(tt, grid, values) - 2 * zeta * w * y[1] - w**2 * y[0]])
+
+    return ode, jac, values, f
+
+
+def _kinked_reference(f, times):
+    """scipy's DOP853 at 1e-12, restarted at every sample: smooth on each piece, so exact to its tolerance."""
+    y, t0, out = np.zeros(2), 0.0, []
+    for t1 in times:
+        for a in np.arange(t0, t1 - 1e-12, KINK_STEP):
+            y = solve_ivp(f, (a, min(a + KINK_STEP, t1)), y, method="DOP853", rtol=1e-12, atol=1e-14).y[:, -1]
+        out.append(y)
+        t0 = t1
+    return np.array(out).T
+
+
+@pytest.mark.parametrize("solver_class", SOLVERS)
+def test_a_kinked_forcing_is_integrated_to_its_tolerance_without_rejections_when_the_kinks_are_known(solver_class):
+    """A step across a kink sees an error of order h^2: without the kinks the controller rejects steps and still
+    misses its tolerance; told the kinks, no step crosses one (radau.to_kink)."""
+    ode, jac, values, f = _kinked_oscillator()
+    times = np.arange(0.5, 2.0 + 1e-9, 0.5)
+    ref = _kinked_reference(f, times)
+    runs = {}
+    for known in (True, False):
+        solver = solver_class(ode, jac, values, rtol=1e-6, atol=1e-9)
+        solver.kinks = (0.0, KINK_STEP) if known else None
+        runs[known] = (solver.integrate(np.zeros(2), 0.0, times), dict(solver.stats))
+    scale = np.max(np.abs(ref), axis=1, keepdims=True)
+    error = {k: float(np.max(np.abs(x - ref) / scale)) for k, (x, _) in runs.items()}
+    assert error[True] < 1e-7 < error[False]  # measured: 1.9e-9 and 3.3e-6
+    with_kinks, without = runs[True][1], runs[False][1]
+    assert with_kinks["n_rejected"] < 0.05 * with_kinks["n_steps"]  # 10 of 238 (the start and the growth)
+    assert without["n_rejected"] > 0.25 * without["n_steps"]  # 256 of 661
+
+
+@_needs_cc
+def test_the_compiled_loop_takes_the_python_references_steps_between_kinks():
+    ode, jac, values, _ = _kinked_oscillator()
+    runs = []
+    for cls in (AdaptiveRadau, CompiledRadau):
+        solver = cls(ode, jac, values, rtol=1e-6, atol=1e-9, keep_step=(0.8, 1.5))
+        solver.kinks = (0.0, KINK_STEP)
+        runs.append((solver.integrate(np.zeros(2), 0.0, np.linspace(0.1, 2.0, 20)), dict(solver.stats)))
+    assert runs[0][1] == runs[1][1]
+    assert np.max(np.abs(runs[0][0] - runs[1][0])) < 1e-12

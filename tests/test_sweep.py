@@ -83,11 +83,15 @@ def test_an_invalid_configuration_is_refused_before_any_case_runs(tmp_path):
 
 
 def test_run_columns_a_simulation_would_refuse_are_refused_before_any_case_runs(tmp_path):
-    """An unknown integrator, a jit the integrator cannot take, a jit that is not a bool: refused up front, by row."""
+    """An unknown integrator, a jit the integrator cannot take, a jit that is not a bool, a tolerance out of (0, 1)
+    or given to a fixed-step integrator: refused up front, by row."""
     for extra, match in (
         ({"integrator": ["rk4", "rk5"]}, "row 1: integrator"),
         ({"integrator": "cvodes-bdf", "jit": [False, True]}, "row 1: jit"),
         ({"jit": [False, "yes"]}, "row 1: jit"),
+        ({"integrator": "radau5-adaptive", "rtol": [1e-6, 2.0]}, "row 1: rtol"),
+        ({"integrator": "radau5-adaptive", "atol": [1e-8, -1.0]}, "row 1: atol"),
+        ({"rtol": [math.nan, 1e-6]}, "row 1: rtol"),  # the default rk4 is fixed-step: no tolerances
     ):
         cases = pd.DataFrame({"wind_speed_m_s": [5.0, 5.0], "duration_s": 1.0, **extra})
         with pytest.raises(ConfigError, match=match):

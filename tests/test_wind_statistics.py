@@ -170,3 +170,21 @@ def test_the_lines_summed_by_fft_are_the_direct_sum():
     assert _sum_lines_fft(c, omega, t0 + 0.0937 * np.arange(2000)) is None
     odd = omega * (1 + rng.uniform(0, 0.01, omega.size))
     assert np.allclose(_sum_lines(c, odd, times[:100]), (c @ np.exp(1j * np.outer(odd, times[:100]))).real)
+
+
+def test_the_monte_carlos_tolerance_leaves_its_statistics_as_a_tight_run_gives_them():
+    """The Monte Carlo runs at rtol 1e-4, atol 1e-6 (studies.monte_carlo.RTOL, ATOL), not the library's 1e-6: its
+    rms and extremes of a case (the study's row, 60 s) agree with a run at 1e-9 to 1e-4 of themselves, far inside
+    a 20-seed interval (about 2 %); the case table's rtol and atol reach the integrator (the counters move)."""
+    from arecibo_casadi.studies.monte_carlo import cases_monte_carlo
+    from arecibo_casadi.sweep import run_case
+
+    row = cases_monte_carlo(False, seeds=1, duration_s=60.0).iloc[0].to_dict()
+    row.update(preset="original", wind_speed_m_s=10.0, turbulence_intensity=0.1, linear_twin=False)
+    loose, tight = run_case(row), run_case({**row, "rtol": 1e-9, "atol": 1e-11})
+    assert loose["error"] == "" and tight["error"] == ""
+    assert loose["solver_n_steps"] < 0.5 * tight["solver_n_steps"]
+    for metric in ("cm_z_m", "cm_x_m", "psi_rad", "error_out_fp_m", "tower_top_tension_t1_n"):
+        for stat in ("rms", "max"):
+            a, b = loose[f"{metric}_{stat}"], tight[f"{metric}_{stat}"]
+            assert abs(a - b) <= 1e-4 * abs(b), (metric, stat, a, b)

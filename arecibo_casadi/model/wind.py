@@ -200,6 +200,12 @@ class Turbulence:
         """Gust points: 1 for full coherence, else those placed (0 until :meth:`WindField.placed`)."""
         return len(self.points_m) if self.coherent else 1
 
+    @property
+    def graph_points_per_cable(self) -> int:
+        """Gust points along each chain in the graph: ``points_per_cable`` for coherent gusts, 0 (one gust for the
+        whole structure) for full coherence, whatever ``points_per_cable`` says."""
+        return self.points_per_cable if self.coherent else 0
+
     def coherence_factor(self, f_hz, mean_speed_m_s: float) -> np.ndarray:
         """Cholesky factors L (n_f, points, points) of the points' coherence matrices, coh = L L^T, at each
         frequency (the same for the three components; Veers 1988, SAND88-0152: point p's gust is
@@ -441,7 +447,7 @@ class WindField:
     @property
     def points_per_cable(self) -> int:
         """Gust points along each chain in the graph (0: one gust for the whole structure)."""
-        return self.turbulence.points_per_cable if self.turbulence is not None and self.turbulence.coherent else 0
+        return self.turbulence.graph_points_per_cable if self.turbulence is not None else 0
 
     def window_samples(self, chunk_s: float) -> int:
         """Samples of the series window that covers a chunk of ``chunk_s`` seconds (0 without a series)."""
@@ -453,6 +459,15 @@ class WindField:
         """Whether a window of ``n_window`` samples covers a chunk of ``chunk_s`` seconds (:meth:`window_samples`'s
         inverse)."""
         return chunk_s <= (n_window - WINDOW_MARGIN) * self.turbulence.sample_step_s * (1 + 1e-9)
+
+    def kinks(self, t_offset_s: float = 0.0) -> tuple[float, float] | None:
+        """(first, spacing) s of the times where the gusts' slope jumps, in the time of a chunk that starts at
+        ``t_offset_s``: a series' samples, which the graph interpolates linearly; None for smooth gusts (harmonics,
+        none). The ramp's two corners are left out: two rejected steps a run."""
+        if not self.is_series:
+            return None
+        t0, h, _ = self._series
+        return t0 - t_offset_s, h
 
     @property
     def _series(self) -> tuple[float, float, np.ndarray]:

@@ -142,6 +142,10 @@ class Runner(abc.ABC):
     step_s: float | None = None
     #: whether this runner runs compiled code of ours (``jit``)
     compiled: bool = False
+    #: (first, spacing) s, in the chunk's local time, of the right-hand side's kinks in the next chunk (a gust
+    #: series' samples), or None; set by the run loop before each chunk. radau5-adaptive ends its steps on them
+    #: (:func:`.radau.to_kink`); the other integrators step over them under their own error control
+    kinks: tuple[float, float] | None = None
 
     def __init__(
         self, problem: Problem, dt_out: float, n: int, options: SolverOptions, backend: Backend, P=None
@@ -483,6 +487,7 @@ class AdaptiveRadauRunner(Runner):
             )
         else:
             solver.set_parameters(P)
+        solver.kinks = self.kinks
         before = dict(solver.stats)
         try:
             out = solver.integrate(z0, 0.0, self.dt_out * np.arange(1, self.n + 1))

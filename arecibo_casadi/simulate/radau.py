@@ -213,6 +213,29 @@ def _dense_weights(theta: np.ndarray) -> np.ndarray:
     return out
 
 
+def to_kink(
+    t: float, h: float, kinks: tuple[float, float] | None, keep: float = 0.0, keep_step: tuple = (0.0, 0.0)
+) -> float:
+    """The step ``h`` (s) from ``t``, shortened so that it crosses no kink of the right-hand side: ``kinks`` =
+    (first, spacing) s, the times where the derivative of the forcing jumps (the samples of a gust series, which
+    the model interpolates linearly), None for none. The gap to the next kink is split into equal steps no longer
+    than ``h`` (as many steps as clipping at the kink would take). ``keep`` (> 0: the step of the LU factors in
+    hand) is taken instead where it also splits the gap, is no longer than ``h`` and the split lies within
+    ``keep_step`` of it, so that the factors are kept. A step across a kink has a local error of order h^2 (the
+    slope's jump) instead of h^6 and would mostly be rejected: Hairer, Norsett and Wanner, Solving ODEs I, II.6
+    (integrate up to a discontinuity, then restart). The same arithmetic as radau5_kernel.c's to_kink."""
+    if kinks is None or not kinks[1] > 0.0:
+        return h
+    first, spacing = kinks
+    gap = first + (math.floor((t - first) / spacing + 1e-9) + 1.0) * spacing - t
+    split = gap / math.ceil(gap / h - 1e-9)
+    if keep > 0.0 and keep <= h * (1.0 + 1e-12) and keep_step[0] * keep <= split <= keep_step[1] * keep:
+        parts = gap / keep
+        if abs(parts - math.floor(parts + 0.5)) <= 1e-9 * parts:
+            return keep
+    return split
+
+
 class AdaptiveRadau:
     """Radau IIA of order 5 with error control, for any ODE x' = f(x, t, p) given as CasADi Functions.
 
@@ -274,6 +297,8 @@ class AdaptiveRadau:
         self._lu_h = None
         self._jac_fresh = False
         self.Z = None
+        #: (first, spacing) s of the right-hand side's kinks in the integration's time, or None (:func:`to_kink`)
+        self.kinks = None
 
     def set_parameters(self, p) -> None:
         """Parameters of the next chunk. The Jacobian is kept: it is only simplified Newton's matrix, and slow
@@ -351,7 +376,7 @@ class AdaptiveRadau:
         k = 0
         if self.h is None:
             self.h = min(1e-3 * max(t_end - t0, 1e-6), self.h_max)
-        h = min(self.h, t_end - t, self.h_max)
+        h = to_kink(t, min(self.h, t_end - t, self.h_max), self.kinks)
         first, rejected = True, False
         f0 = self._f(x, t)
         steps = 0
@@ -401,13 +426,17 @@ class AdaptiveRadau:
                     self._J = None  # slow convergence: a new Jacobian for the next step
                 if self.keep_step[0] <= h_new / h <= self.keep_step[1] and self._J is not None:
                     h_new = h  # keep the factorisation
-                h = min(h_new, t_end - t) if t < t_end else h_new
+                if t < t_end:
+                    keep = h if self._J is not None else 0.0
+                    h = to_kink(t, min(h_new, t_end - t), self.kinks, keep, self.keep_step)
+                else:
+                    h = h_new
                 if h <= 0:
                     break
             else:
                 self.stats["n_rejected"] += 1
                 rejected = True
-                h = h_new if not first else 0.1 * h
+                h = to_kink(t, h_new if not first else 0.1 * h, self.kinks)
                 if h < 1e-14 * max(1.0, abs(t)):  # radau5.f's "step size too small": fail, never crawl
                     raise RuntimeError(f"radau5-adaptive: step size underflow at t = {t:g} (error {err:.3g})")
                 self.Z = None

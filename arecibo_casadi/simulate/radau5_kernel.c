@@ -38,7 +38,7 @@ enum {
 /* real state (rst) */
 enum {
   R_T, R_H, R_LU_H, R_T_END, R_RTOL, R_ATOL, R_HMAX, R_JAC_RATE, R_NEWTON_TOL, R_H_OLD, R_ERR,
-  R_GAMMA, R_ALPHA, R_BETA, R_QUOT1, R_QUOT2, R_SIZE
+  R_GAMMA, R_ALPHA, R_BETA, R_QUOT1, R_QUOT2, R_KINK_T0, R_KINK_DT, R_SIZE
 };
 
 /* constants of the method, filled by radau5_set_constants (from radau.py: one source of the numbers) */
@@ -161,6 +161,22 @@ static double rms_scaled(const double* v, const double* scale, long long n, long
   return sqrt(s / (double)(rows * n));
 }
 
+/* h, shortened so that no step from t crosses a kink of the right-hand side (times kink_t0 + j kink_dt, where a
+   gust series' linear interpolation changes slope; none when kink_dt <= 0): the gap to the next kink is split
+   into equal steps no longer than h. keep (> 0: the step of the LU factors in hand) is taken instead where it
+   also splits the gap, is no longer than h and the split is within [quot1, quot2] of it, so that the LU is kept.
+   A step over a kink would see an error of order h^2 instead of h^6 and be rejected (radau.to_kink). */
+static double to_kink(double t, double h, double kink_t0, double kink_dt, double keep, double quot1, double quot2) {
+  if (!(kink_dt > 0.0)) return h;
+  const double next = kink_t0 + (floor((t - kink_t0) / kink_dt + 1e-9) + 1.0) * kink_dt;
+  const double gap = next - t, split = gap / ceil(gap / h - 1e-9);
+  if (keep > 0.0 && keep <= h * (1.0 + 1e-12) && split >= quot1 * keep && split <= quot2 * keep) {
+    const double parts = gap / keep;
+    if (fabs(parts - floor(parts + 0.5)) <= 1e-9 * parts) return keep;
+  }
+  return split;
+}
+
 /* Length of radau5_run's work array, in doubles: Z, dZ, F (3 n each), scale, xs, rw0, f1, errv, xnew, y, tmp (n
    each), rw1, dw1, yc (n complex each) and dw0 (n); the layout at the top of radau5_run */
 long long radau5_work_size(long long n) { return 24 * n; }
@@ -186,6 +202,7 @@ int radau5_run(long long* ist, double* rst, const long long* const* pattern_arra
   Rhs r = {P, arg, res, iw, w, ist, rst};
   const double rtol = rst[R_RTOL], atol = rst[R_ATOL], t_end = rst[R_T_END], h_max = rst[R_HMAX];
   const double jac_rate = rst[R_JAC_RATE], newton_tol = rst[R_NEWTON_TOL];
+  const double kink_t0 = rst[R_KINK_T0], kink_dt = rst[R_KINK_DT];
   const double tiny = 2.2250738585072014e-308;
   const cplx ab = rst[R_ALPHA] + I * rst[R_BETA];
   double *Z = work, *dZ = Z + 3 * n, *F = dZ + 3 * n, *scale = F + 3 * n, *xs = scale + n, *rw0 = xs + n;
@@ -336,12 +353,14 @@ int radau5_run(long long* ist, double* rst, const long long* const* pattern_arra
       ist[I_REJECTED] = 0;
       if (rate > jac_rate) ist[I_HAVE_J] = 0; /* slow convergence: a new Jacobian for the next step */
       if (h_new / h >= rst[R_QUOT1] && h_new / h <= rst[R_QUOT2] && ist[I_HAVE_J]) h_new = h; /* keep the LU */
-      h = t < t_end ? fmin(h_new, t_end - t) : h_new;
+      h = t < t_end ? to_kink(t, fmin(h_new, t_end - t), kink_t0, kink_dt, ist[I_HAVE_J] ? h : 0.0, rst[R_QUOT1],
+                              rst[R_QUOT2])
+                    : h_new;
       if (h <= 0) break;
     } else {
       ist[C_REJECTED] += 1;
       ist[I_REJECTED] = 1;
-      h = ist[I_FIRST] ? 0.1 * h : h_new;
+      h = to_kink(t, ist[I_FIRST] ? 0.1 * h : h_new, kink_t0, kink_dt, 0.0, 0.0, 0.0);
       if (h < 1e-14 * fmax(1.0, fabs(t))) {
         rst[R_T] = t;
         rst[R_H] = h;

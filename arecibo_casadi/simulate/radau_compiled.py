@@ -50,7 +50,9 @@ _I_FIELDS = (
     "n nnzj nnzf nout k have_j jac_fresh have_lu have_z first rejected steps max_steps max_newton "
     "c_steps c_accepted c_rejected c_rhs c_lu c_newton c_newton_fail"
 ).split()
-_R_FIELDS = "t h lu_h t_end rtol atol hmax jac_rate newton_tol h_old err gamma alpha beta quot1 quot2".split()
+_R_FIELDS = (
+    "t h lu_h t_end rtol atol hmax jac_rate newton_tol h_old err gamma alpha beta quot1 quot2 kink_t0 kink_dt"
+).split()
 I = {name: i for i, name in enumerate(_I_FIELDS)}
 R = {name: i for i, name in enumerate(_R_FIELDS)}
 _RUN_CODES = {
@@ -340,6 +342,8 @@ class CompiledRadau:
         self._arg = (ctypes.c_void_p * max(sz_arg, 3))()
         self._res = (ctypes.c_void_p * max(sz_res, 1))()
         self.n_jac = 0
+        #: (first, spacing) s of the right-hand side's kinks in the integration's time, or None (radau.to_kink)
+        self.kinks = None
         self.set_parameters(p)
 
     @property
@@ -380,7 +384,9 @@ class CompiledRadau:
         if self.h is None:
             self.h = min(1e-3 * max(t_end - t0, 1e-6), self.h_max)
         ist, rst = self.ist, self.rst
-        rst[R["t"]], rst[R["h"]], rst[R["t_end"]] = float(t0), min(self.h, t_end - t0, self.h_max), t_end
+        rst[R["kink_t0"]], rst[R["kink_dt"]] = self.kinks if self.kinks is not None else (0.0, 0.0)
+        h = radau.to_kink(float(t0), min(self.h, t_end - t0, self.h_max), self.kinks)
+        rst[R["t"]], rst[R["h"]], rst[R["t_end"]] = float(t0), h, t_end
         ist[I["nout"]], ist[I["k"]], ist[I["steps"]] = t_out.size, 0, 0
         ist[I["first"]], ist[I["rejected"]] = 1, 0
         self.f0[:] = np.asarray(self.ode(x, float(t0), self._p_dm)).ravel()

@@ -179,6 +179,7 @@ class RunLoop:
             if not self.wind.window_covers(self.problem.shape.n_window, n * dt):
                 raise ValueError(f"a chunk of {n * dt:g} s is longer than the gust window of the problem")
             P_now = self.problem.with_wind(P_now, self.wind.parameters(t0, self.problem.shape.n_window))
+        runner.kinks = self.wind.kinks(t0) if self.wind is not None else None
         if self.inputs is not None:
             p_start, rates = self.inputs.for_chunk(t0, n * dt, np.asarray(P_now[: self.problem.nx]) + z)
             P_now = self.problem.with_ramps(P_now, p_start, rates)

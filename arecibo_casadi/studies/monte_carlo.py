@@ -49,6 +49,12 @@ INTENSITIES = (0.1, 0.2)
 SEEDS = 200
 DURATION_S = 600.0
 SPIN_UP_S = 0.0
+#: the runs' tolerances (radau5-adaptive, on the displacement from the start): a statistic needs its run to a small
+#: fraction of its sampling interval (about 2 % at 20 seeds), not the library's default 1e-6. At 1e-4 and 1e-6 a
+#: 600 s run of the base case has its rms within 2e-5 and its states within 3e-4 of their standard deviation of
+#: a run at 1e-9, for 0.43 times the Newton iterations of the default (measured: `python
+#: benchmarks/bench_wind_statistics.py`, its tolerance table; tests/test_wind_statistics.py checks a short case)
+RTOL, ATOL = 1e-4, 1e-6
 #: the Gaussian records of the spectral maxima: records, durations per record (issue 37 item 2)
 SYNTHESIS_RECORDS = 64
 #: the limit of the exceedance fractions (m): 5 arcsec at the feed is about 3 mm (issue 26)
@@ -92,6 +98,8 @@ def cases_monte_carlo(
             "statistics_from_s": spin_up_s,
             "output_step_s": 0.1,
             "integrator": "radau5-adaptive",
+            "rtol": RTOL,
+            "atol": ATOL,
             "jit": True,
             "start": "stationary",
             "linear_twin": True,
