@@ -4,11 +4,15 @@ Monte Carlo's throughput on the sweep engine, side by side in one run (issue 27'
 - ``spectral_response`` of the base case (original, 10 m/s, intensity 0.1, 600 s extremes) after its graph is
   built (the first call, not timed), the median of ``--rounds`` calls, its steady-wind equilibrium included;
 - one 600 s turbulent run of the same case (radau5-adaptive compiled, series gusts, from the steady-wind
-  equilibrium), the median of the same rounds, interleaved with the spectral calls;
-- ``--seeds`` Monte Carlo seeds of 600 s on the sweep engine with ``--workers`` processes and a fresh store, their
-  wall time projected to 1000 seeds (the goals: under 10 minutes on 2 workers at 5 elements, issue 27; under 8,
-  issue 37). Each seed's run carries its linear twin (issue 37 item 3) and starts stationary; what every seed of a
-  case shares (the gust spectrum's bins, the linearisation's modes) is computed once per worker.
+  equilibrium), at the library's default tolerance and at the Monte Carlo's (``studies.monte_carlo.RTOL``,
+  ``ATOL``), the medians of the same rounds, interleaved with the spectral calls;
+- what the Monte Carlo's tolerance costs: seed 0's 600 s run of each preset at both tolerances against the same run
+  at rtol 1e-9, over every metric (rms, maximum, history);
+- ``--seeds`` Monte Carlo seeds of 600 s on the sweep engine with ``--workers`` processes and a fresh store, for the
+  original and the as-built network, their wall time projected to 1000 seeds (the goals: under 10 minutes on 2
+  workers at 5 elements, issue 27; under 8, and as built under 30, issue 37). Each seed's run carries its linear
+  twin (issue 37 item 3) and starts stationary; what every seed of a case shares (the gust spectrum's bins, the
+  linearisation's modes) is computed once per worker.
 
 The goals: the spectral analysis under 50 ms and at least 10,000 times faster than the 600 s it describes.
 
@@ -79,24 +83,34 @@ def _run(args) -> int:
 
     from arecibo_casadi.studies.monte_carlo import cases_monte_carlo
 
-    cases = cases_monte_carlo(False, seeds=args.seeds, spin_up_s=0.0)
-    cases = cases[(cases.preset == "original") & (cases.wind_speed_m_s == 10.0) & (cases.turbulence_intensity == 0.1)]
-    store = Path(tempfile.mkdtemp(prefix="arecibo-bench-mc-"))
-    try:
-        t = time.perf_counter()
-        res = run_sweep(pd.DataFrame(cases), workers=args.workers, cache_dir=store, progress=False)
-        mc_wall = time.perf_counter() - t
-    finally:
-        shutil.rmtree(store, ignore_errors=True)
-    failed = int((res.error != "").sum())
-    per_1000 = mc_wall * 1000.0 / args.seeds
+    all_cases = cases_monte_carlo(False, seeds=args.seeds, spin_up_s=0.0)
+    mc_wall, failed = {}, {}
+    for preset in ("original", "upgraded_as_built"):
+        cases = all_cases[
+            (all_cases.preset == preset) & (all_cases.wind_speed_m_s == 10.0) & (all_cases.turbulence_intensity == 0.1)
+        ]
+        store = Path(tempfile.mkdtemp(prefix="arecibo-bench-mc-"))
+        try:
+            t = time.perf_counter()
+            res = run_sweep(pd.DataFrame(cases), workers=args.workers, cache_dir=store, progress=False)
+            mc_wall[preset] = time.perf_counter() - t
+        finally:
+            shutil.rmtree(store, ignore_errors=True)
+        failed[preset] = int((res.error != "").sum())
+    per_1000 = {k: v * 1000.0 / args.seeds for k, v in mc_wall.items()}
     rows = [
         ("spectral_response (one case, after the build)", spec, duration / spec),
         ("one 600 s turbulent run (radau5-adaptive, rtol 1e-6, atol 1e-8)", run, duration / run),
         (f"the same at the Monte Carlo's rtol {RTOL:g}, atol {ATOL:g}", loose, duration / loose),
-        (f"Monte Carlo, {args.seeds} seeds on {args.workers} workers", mc_wall, args.seeds * duration / mc_wall),
+        *[
+            (f"Monte Carlo, {args.seeds} seeds on {args.workers} workers ({preset})", w, args.seeds * duration / w)
+            for preset, w in mc_wall.items()
+        ],
     ]
-    head = f"original, 10 m/s, intensity 0.1, 5 elements; {args.rounds} rounds, interleaved; {os.cpu_count()} cores"
+    head = (
+        f"original (the Monte Carlo also as built), 10 m/s, intensity 0.1, 5 elements; {args.rounds} rounds, "
+        f"interleaved; {os.cpu_count()} cores"
+    )
     print(head)
     print(f"{'what':<52}{'wall_s':>10}{'sim_s/wall_s':>14}")
     for name, wall, rate in rows:
@@ -106,19 +120,24 @@ def _run(args) -> int:
         ("spectral analysis 10,000 times faster than its 600 s", duration / spec >= 1e4, f"{duration / spec:.0f}"),
         (
             f"1000 seeds x 600 s on {args.workers} workers under 10 minutes (issue 27)",
-            per_1000 < 600.0,
-            f"{per_1000 / 60:.1f} min projected from {args.seeds} seeds, {failed} failed",
+            per_1000["original"] < 600.0,
+            f"{per_1000['original'] / 60:.1f} min projected from {args.seeds} seeds, {failed['original']} failed",
         ),
         (
             "the same under 8 minutes (issue 37)",
-            per_1000 < 480.0,
-            f"{per_1000 / 60:.1f} min",
+            per_1000["original"] < 480.0,
+            f"{per_1000['original'] / 60:.1f} min",
+        ),
+        (
+            "the same as built under 30 minutes (issue 37)",
+            per_1000["upgraded_as_built"] < 1800.0,
+            f"{per_1000['upgraded_as_built'] / 60:.1f} min projected, {failed['upgraded_as_built']} failed",
         ),
     ]
     line = "; ".join(f"goal: {what}: {'met' if ok else 'missed'} ({shown})" for what, ok, shown in goals)
     print(line)
     print(f"the spectral analysis against one run: {run / spec:.0f} times faster")
-    print("the tolerance's cost against rtol 1e-9 (seed 0): preset rtol atol steps newton rejected rms max x")
+    print("the tolerance's cost against rtol 1e-9 (seed 0): preset intensity rtol atol steps newton rejected rms max x")
     for r in accuracy:
         print(" ".join(f"{v:.3g}" if isinstance(v, float) else str(v) for v in r.values()))
     if args.out:
@@ -137,13 +156,15 @@ def _run(args) -> int:
             f"The spectral analysis is {run / spec:.0f} times faster than one 600 s run of the case. The Monte "
             f"Carlo runs at rtol {RTOL:g}, atol {ATOL:g} (studies/monte_carlo.py's RTOL, ATOL): {run / loose:.2f} "
             "times faster than the default. What the looser tolerance costs, against a run of the same seed (0) "
-            "at rtol 1e-9, atol 1e-11, over every metric of the run (its standard deviation the scale):",
+            "at rtol 1e-9, atol 1e-11 (10 m/s, both intensities), over every metric of the run (its standard "
+            "deviation the scale):",
             "",
-            "| preset | rtol | atol | steps | Newton iterations | rejected | max abs(rms / rms_ref - 1) | "
+            "| preset | intensity | rtol | atol | steps | Newton iterations | rejected | max abs(rms / rms_ref - 1) | "
             "max abs(max - max_ref) / std | max abs(x - x_ref) / std |",
-            "|---|---|---|---|---|---|---|---|---|",
+            "|---|---|---|---|---|---|---|---|---|---|",
             *[
-                f"| {r['preset']} | {r['rtol']:g} | {r['atol']:g} | {r['steps']} | {r['newton']} | {r['rejected']} "
+                f"| {r['preset']} | {r['intensity']:g} | {r['rtol']:g} | {r['atol']:g} | {r['steps']} | {r['newton']} "
+                f"| {r['rejected']} "
                 f"| {r['rms']:.2e} | {r['max']:.2e} | {r['x']:.2e} |"
                 for r in accuracy
             ],
@@ -156,14 +177,16 @@ def _run(args) -> int:
 
 
 def _tolerance_rows(ac, WindField, Turbulence, wind, duration, rtol, atol) -> list[dict]:
-    """For each preset of the Monte Carlo: a 600 s run of seed 0 at the default tolerance and at (rtol, atol),
-    each against the same run at 1e-9: the rms, the maxima and the histories over every metric, relative to the
-    reference's standard deviation (the rms relative to itself)."""
+    """For each preset and intensity of the Monte Carlo at 10 m/s: a 600 s run of seed 0 at the default tolerance
+    and at (rtol, atol), each against the same run at 1e-9: the rms, the maxima and the histories over every
+    metric, relative to the reference's standard deviation (the rms relative to itself)."""
+    import itertools
+
     import numpy as np
 
     out = []
-    field = WindField(mean=wind, ramp=None, turbulence=Turbulence(intensity=0.1, seed=0, synthesis="series"))
-    for preset in ("original", "upgraded_as_built"):
+    for preset, intensity in itertools.product(("original", "upgraded_as_built"), (0.1, 0.2)):
+        field = WindField(mean=wind, ramp=None, turbulence=Turbulence(intensity=intensity, seed=0, synthesis="series"))
         cfg = ac.get_preset(preset)
         eq0 = ac.solve_equilibrium(cfg)
         x0 = ac.solve_equilibrium(cfg, wind, reference=eq0).state
@@ -175,6 +198,7 @@ def _tolerance_rows(ac, WindField, Turbulence, wind, duration, rtol, atol) -> li
             out.append(
                 {
                     "preset": preset,
+                    "intensity": intensity,
                     "rtol": sim.stats["rtol"],
                     "atol": sim.stats["atol"],
                     "steps": sim.stats["n_steps"],
@@ -182,7 +206,7 @@ def _tolerance_rows(ac, WindField, Turbulence, wind, duration, rtol, atol) -> li
                     "rejected": sim.stats["n_error_test_failures"],
                     "rms": float(np.max(np.abs(df[names].std() / std - 1.0))),
                     "max": float(np.max(np.abs(df[names].max() - ref[names].max()) / std)),
-                    "x": float(np.max(np.max(np.abs(df[names] - ref[names])) / std)),
+                    "x": float(((df[names] - ref[names]).abs().max() / std).max()),
                 }
             )
     return out
