@@ -327,6 +327,9 @@ def test_to_kink_never_crosses_a_kink_and_splits_the_gap_into_equal_steps(seed):
     # the step of the LU in hand is kept where it divides the gap and the split is within the keep window of it
     assert to_kink(0.0, 0.03, (0.0, KINK_STEP), keep=0.025, keep_step=(0.8, 1.5)) == 0.025
     assert to_kink(0.0, 0.03, (0.0, KINK_STEP), keep=0.0125, keep_step=(0.8, 1.5)) == 0.025  # 2 x: not kept
+    # (the first is also the plain split: these two tell the rule apart, the window alone deciding)
+    assert to_kink(0.0, 0.03, (0.0, KINK_STEP), keep=0.0125, keep_step=(0.8, 2.5)) == 0.0125  # kept
+    assert to_kink(0.0, 0.03, (0.0, KINK_STEP), keep=0.02, keep_step=(0.8, 2.5)) == 0.025  # 0.02 does not divide
 
 
 def _kinked_oscillator():
@@ -371,10 +374,11 @@ def test_a_kinked_forcing_is_integrated_to_its_tolerance_without_rejections_when
         runs[known] = (solver.integrate(np.zeros(2), 0.0, times), dict(solver.stats))
     scale = np.max(np.abs(ref), axis=1, keepdims=True)
     error = {k: float(np.max(np.abs(x - ref) / scale)) for k, (x, _) in runs.items()}
-    assert error[True] < 1e-7 < error[False]  # measured: 1.9e-9 and 3.3e-6
+    # measured (Python reference; compiled): 1.5e-9 both; 2.0e-5 and 2.5e-6 without the kinks
+    assert error[True] < 1e-7 < error[False]
     with_kinks, without = runs[True][1], runs[False][1]
-    assert with_kinks["n_rejected"] < 0.05 * with_kinks["n_steps"]  # 10 of 238 (the start and the growth)
-    assert without["n_rejected"] > 0.25 * without["n_steps"]  # 256 of 661
+    assert with_kinks["n_rejected"] < 0.05 * with_kinks["n_steps"]  # 7 of 235 (the start and the growth)
+    assert without["n_rejected"] > 0.25 * without["n_steps"]  # 257 of 663; 271 of 685
 
 
 @_needs_cc

@@ -218,8 +218,8 @@ def test_a_run_on_a_gust_series_does_not_see_its_chunks():
 
 def test_a_run_on_a_gust_series_steps_between_its_samples():
     """The series is interpolated linearly, so the gusts' slope jumps at every sample: the run tells radau5-adaptive
-    where (WindField.kinks), it ends its steps there and keeps its tolerance without rejections (told nothing: 651
-    of 1541 steps rejected and an error of 1e-5, measured)."""
+    where (WindField.kinks), it ends its steps there and keeps its tolerance without rejections (told nothing: 663
+    of 1553 steps rejected and an error of 1.5e-5, measured)."""
     from arecibo_casadi.config.presets import original
     from arecibo_casadi.simulate import simulate
 
@@ -228,8 +228,8 @@ def test_a_run_on_a_gust_series_steps_between_its_samples():
     ref = simulate(cfg, field, 30.0, integrator="cvodes-bdf", rtol=1e-11, atol=1e-13)
     run = simulate(cfg, field, 30.0)  # radau5-adaptive at its default rtol 1e-6
     a, b = (np.asarray(r.data["error_out_fp_m"]) for r in (run, ref))
-    assert np.max(np.abs(a - b)) < 1e-7 * np.max(np.abs(b))  # measured 6.7e-10
-    assert run.stats["n_error_test_failures"] < 0.02 * run.stats["n_steps"]  # 7 of 1309
+    assert np.max(np.abs(a - b)) < 1e-7 * np.max(np.abs(b))  # measured 4.9e-9
+    assert run.stats["n_error_test_failures"] < 0.02 * run.stats["n_steps"]  # 8 of 1394
     assert field.resolved(30.0).kinks(10.0) == pytest.approx((-10.0 - SERIES_PAD * 0.05, 0.05))
 
 
