@@ -889,20 +889,14 @@ def cmd_modal(args) -> int:
 
 
 def cmd_spectral(args) -> int:
-    from arecibo_casadi.model.wind import Turbulence, coherence_text
+    from arecibo_casadi.model.wind import coherence_text
     from arecibo_casadi.report.folders import ensure_writable_dir
+    from arecibo_casadi.simulate.request import RunRequest
     from arecibo_casadi.spectral import spectral_response
 
     config = config_from_args(args)
-    given = {
-        "length_scale_m": args.length_scale,
-        "spectrum": args.spectrum,
-        "max_frequency_hz": args.max_frequency,
-        "coherence": args.coherence,
-        "coherence_decay": args.coherence_decay,
-        "points_per_cable": args.gust_points_per_cable,
-    }
-    turbulence = Turbulence(intensity=args.turbulence_intensity, **{k: v for k, v in given.items() if v is not None})
+    # the gusts as a run's request builds them from the same flags (names, defaults and refusals of simulate's)
+    turbulence = RunRequest.from_args(args).wind_field().turbulence
     step = args.output_step
     if not (math.isfinite(step) and 0 < step <= args.duration):
         raise ConfigError("--output-step", step, f"a sampling step in (0, --duration = {args.duration:g}] s")

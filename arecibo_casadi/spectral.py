@@ -992,8 +992,12 @@ def _sum_lines_fft(coefficients: np.ndarray, omega: np.ndarray, times: np.ndarra
     bins = (k.astype(np.int64)) % n
     spectrum = np.zeros((coefficients.shape[0], n), dtype=complex)
     np.add.at(spectrum.T, bins, (coefficients * np.exp(1j * omega * times[0])[None, :]).T)
-    full = np.fft.ifft(spectrum, axis=1) * n
-    return full[:, np.arange(times.size) % n].real
+    # only the real part is wanted: Re(sum_k X_k w^km) is the inverse DFT of the Hermitian (X_k + conj X_{n-k}) / 2,
+    # whose half-spectrum one real inverse FFT takes (half the work of the complex one)
+    half = n // 2 + 1
+    hermitian = 0.5 * (spectrum[:, :half] + np.conj(spectrum[:, (n - np.arange(half)) % n]))
+    full = np.fft.irfft(hermitian, n=n, axis=1) * n
+    return full[:, np.arange(times.size) % n]
 
 
 def linear_twin(simulation, equilibrium: Equilibrium) -> dict[str, np.ndarray]:

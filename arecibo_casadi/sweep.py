@@ -12,7 +12,8 @@ A case is one row of a pandas DataFrame. Columns it understands:
   series per point, docs/model.md N51), ``coherence_decay`` and ``gust_points_per_cable``;
 * the run: ``dynamic`` (True: a wind run as well as the steady equilibrium),
   ``duration_s`` (70), ``output_step_s`` (0.1), ``integrator`` (``rk4``), ``rtol`` and ``atol`` (none: the
-  integrator's defaults; adaptive integrators only), ``jit`` (False: True compiles the
+  integrator's defaults; adaptive integrators only), ``step_s`` (none: the integrator's; fixed-step integrators
+  only), ``max_order`` (none; CVODES and IDAS only), ``jit`` (False: True compiles the
   integrator, for those that can be, see :class:`~arecibo_casadi.simulate.integrators.SolverOptions`),
   ``start`` (``rest``: the thesis's ramp from the zero-wind equilibrium; ``mean_wind``: from the steady-wind
   equilibrium under the full wind), ``outputs`` (``thesis``: :data:`RESULT_METRICS`; ``all``: every metric of the
@@ -100,6 +101,8 @@ RUN_COLUMNS = {
     "integrator": DEFAULT_INTEGRATORS["case table"],
     "rtol": None,
     "atol": None,
+    "step_s": None,
+    "max_order": None,
     "jit": False,
     "start": "rest",
     "outputs": "thesis",
@@ -116,7 +119,7 @@ EXCEEDANCE_METRICS = ("error_in_fp_m", "error_out_fp_m", "pointing_accuracy_m")
 #: labels carried through a sweep untouched (also any column starting with ``meta.``)
 META_COLUMNS = ("label", "test", "variable", "case", "group", "note")
 #: columns whose values must be whole numbers: the configuration's integer fields and three run settings
-INTEGER_COLUMNS = integer_fields() | {"seed", "n_harmonics", "gust_points_per_cable"}
+INTEGER_COLUMNS = integer_fields() | {"seed", "n_harmonics", "gust_points_per_cable", "max_order"}
 RESULT_METRICS = (
     "error_in_fp_m",
     "error_out_fp_m",
@@ -270,7 +273,7 @@ def validate_cases(cases: pd.DataFrame) -> list[float]:
             )
     for i, row in enumerate(cases.to_dict(orient="records")):
         for col, value in row.items():
-            if _is_meta(col) or col in RUN_COLUMNS and col not in ("seed", "n_harmonics", "gust_points_per_cable"):
+            if _is_meta(col) or col in RUN_COLUMNS and col not in INTEGER_COLUMNS:
                 continue
             if isinstance(value, float) and math.isnan(value):
                 if col in RUN_COLUMNS:
@@ -320,6 +323,8 @@ NUMBER_COLUMNS = (
     "extra_damping_per_s",
     "rtol",
     "atol",
+    "step_s",
+    "max_order",
 )
 
 
@@ -351,7 +356,7 @@ def _check_run(spec: dict, row: dict | None = None) -> float:
     case runs (the same rules as the command line's flags), and a case above the size limits
     (:mod:`~arecibo_casadi.simulate.budget`); the case's estimated run time, s (0 for a static case)."""
     from arecibo_casadi.simulate import budget
-    from arecibo_casadi.simulate.integrators import SolverOptions, get_backend
+    from arecibo_casadi.simulate.integrators import get_backend
     from arecibo_casadi.simulate.run import output_steps
 
     row = row if row is not None else {}
@@ -361,10 +366,9 @@ def _check_run(spec: dict, row: dict | None = None) -> float:
     if not spec["dynamic"]:
         return 0.0
     output_steps(float(spec["duration_s"]), float(spec["output_step_s"]))
-    if spec["jit"] or spec["rtol"] is not None or spec["atol"] is not None:
-        # the options' own ranges and the integrator's refusals (tolerances of a fixed-step integrator)
-        tolerances = {k: float(spec[k]) for k in ("rtol", "atol") if spec[k] is not None}
-        backend.check_options(SolverOptions(jit=bool(spec["jit"]) or None, **tolerances), float(spec["output_step_s"]))
+    # the options' own ranges and the integrator's refusals (tolerances of a fixed-step integrator, a step of an
+    # adaptive one, an order where there is none): the backend's own check, as simulate makes it
+    backend.check_options(_solver_options(spec), float(spec["output_step_s"]))
     turbulent = gusts is not None
     estimate = budget.simulation(
         _config(spec),
@@ -384,6 +388,16 @@ def _check_run(spec: dict, row: dict | None = None) -> float:
             f"a case within the size limits ({estimate.describe()}: {'; '.join(over)})",
         )
     return estimate.time_s
+
+
+def _solver_options(spec: dict):
+    """The case's :class:`~arecibo_casadi.simulate.integrators.SolverOptions` (its own ranges checked)."""
+    from arecibo_casadi.simulate.integrators import SolverOptions
+
+    given = {k: float(spec[k]) for k in ("rtol", "atol", "step_s") if spec[k] is not None}
+    if spec["max_order"] is not None:
+        given["max_order"] = int(spec["max_order"])
+    return SolverOptions(jit=bool(spec["jit"]) or None, **given)
 
 
 def _check_run_values(spec: dict, row: dict) -> None:
@@ -579,6 +593,8 @@ def run_request(spec: dict, wind):
         integrator=spec["integrator"],
         rtol=None if spec["rtol"] is None else float(spec["rtol"]),
         atol=None if spec["atol"] is None else float(spec["atol"]),
+        step_s=None if spec["step_s"] is None else float(spec["step_s"]),
+        max_order=None if spec["max_order"] is None else int(spec["max_order"]),
         jit=bool(spec["jit"]),
         extra_damping_per_s=float(spec["extra_damping_per_s"]),
         **gusts,

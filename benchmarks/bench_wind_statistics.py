@@ -9,8 +9,10 @@ Monte Carlo's throughput on the sweep engine, side by side in one run (issue 27'
 - what the Monte Carlo's tolerance costs: seed 0's 600 s run of each preset at both tolerances against the same run
   at rtol 1e-9, over every metric (rms, maximum, history);
 - ``--seeds`` Monte Carlo seeds of 600 s on the sweep engine with ``--workers`` processes and a fresh store, for the
-  original and the as-built network, their wall time projected to 1000 seeds (the goals: under 10 minutes on 2
-  workers at 5 elements, issue 27; under 8, and as built under 30, issue 37). Each seed's run carries its linear
+  original and the as-built network, and first one seed per worker alone on a fresh store: 1000 seeds are projected
+  as that sweep (what a sweep pays once: the pool, its imports, each worker's first builds) plus 1000 - workers
+  further seeds at the difference of the two sweeps per seed (the goals: under 10 minutes on 2 workers at 5
+  elements, issue 27; under 8, and as built under 30, issue 37). Each seed's run carries its linear
   twin (issue 37 item 3) and starts stationary; what every seed of a case shares (the gust spectrum's bins, the
   linearisation's modes) is computed once per worker.
 
@@ -44,6 +46,8 @@ def main(argv=None) -> int:
     for name in ("rounds", "seeds", "workers"):
         if getattr(args, name) < 1:
             ap.error(f"--{name} must be at least 1")
+    if args.seeds <= args.workers:
+        ap.error("--seeds must be more than --workers (each further seed's cost is the difference of the sweeps)")
     if args.out is None:
         return _run(args)
     out = Path(args.out)
@@ -84,27 +88,49 @@ def _run(args) -> int:
     from arecibo_casadi.studies.monte_carlo import cases_monte_carlo
 
     all_cases = cases_monte_carlo(False, seeds=args.seeds, spin_up_s=0.0)
-    mc_wall, failed = {}, {}
-    for preset in ("original", "upgraded_as_built"):
-        cases = all_cases[
-            (all_cases.preset == preset) & (all_cases.wind_speed_m_s == 10.0) & (all_cases.turbulence_intensity == 0.1)
-        ]
+    mc_wall, first_wall, failed = {}, {}, {}
+
+    def sweep_wall(cases) -> tuple[float, int]:
         store = Path(tempfile.mkdtemp(prefix="arecibo-bench-mc-"))
         try:
             t = time.perf_counter()
             res = run_sweep(pd.DataFrame(cases), workers=args.workers, cache_dir=store, progress=False)
-            mc_wall[preset] = time.perf_counter() - t
+            return time.perf_counter() - t, int((res.error != "").sum())
         finally:
             shutil.rmtree(store, ignore_errors=True)
-        failed[preset] = int((res.error != "").sum())
-    per_1000 = {k: v * 1000.0 / args.seeds for k, v in mc_wall.items()}
+
+    for preset in ("original", "upgraded_as_built"):
+        cases = all_cases[
+            (all_cases.preset == preset) & (all_cases.wind_speed_m_s == 10.0) & (all_cases.turbulence_intensity == 0.1)
+        ]
+        # one seed per worker alone: what a sweep pays once (the pool, its imports, each worker's first builds)
+        first_wall[preset], _ = sweep_wall(cases.iloc[: args.workers])
+        mc_wall[preset], failed[preset] = sweep_wall(cases)
+    # a 1000-seed sweep pays the fixed part once and each further seed its marginal cost, measured as the difference
+    # of the two sweeps (scaling the whole wall by 1000 / seeds would count the fixed part 1000 / seeds times)
+    marginal = {k: (mc_wall[k] - first_wall[k]) / (args.seeds - args.workers) for k in mc_wall}
+    per_1000 = {k: first_wall[k] + (1000 - args.workers) * marginal[k] for k in mc_wall}
+    scaled_1000 = {k: v * 1000.0 / args.seeds for k, v in mc_wall.items()}
     rows = [
         ("spectral_response (one case, after the build)", spec, duration / spec),
         ("one 600 s turbulent run (radau5-adaptive, rtol 1e-6, atol 1e-8)", run, duration / run),
         (f"the same at the Monte Carlo's rtol {RTOL:g}, atol {ATOL:g}", loose, duration / loose),
         *[
-            (f"Monte Carlo, {args.seeds} seeds on {args.workers} workers ({preset})", w, args.seeds * duration / w)
+            row
             for preset, w in mc_wall.items()
+            for row in (
+                (
+                    f"Monte Carlo, {args.workers} seeds on {args.workers} workers ({preset})",
+                    first_wall[preset],
+                    args.workers * duration / first_wall[preset],
+                ),
+                (f"Monte Carlo, {args.seeds} seeds on {args.workers} workers ({preset})", w, args.seeds * duration / w),
+                (
+                    f"each further seed ({preset}; the difference of the two)",
+                    marginal[preset],
+                    duration / marginal[preset],
+                ),
+            )
         ],
     ]
     head = (
@@ -121,7 +147,10 @@ def _run(args) -> int:
         (
             f"1000 seeds x 600 s on {args.workers} workers under 10 minutes (issue 27)",
             per_1000["original"] < 600.0,
-            f"{per_1000['original'] / 60:.1f} min projected from {args.seeds} seeds, {failed['original']} failed",
+            f"{per_1000['original'] / 60:.1f} min projected: the {args.workers}-seed sweep plus "
+            f"{1000 - args.workers} further seeds; "
+            f"{scaled_1000['original'] / 60:.1f} min by scaling the {args.seeds}-seed sweep; {failed['original']} "
+            "failed",
         ),
         (
             "the same under 8 minutes (issue 37)",
@@ -131,7 +160,8 @@ def _run(args) -> int:
         (
             "the same as built under 30 minutes (issue 37)",
             per_1000["upgraded_as_built"] < 1800.0,
-            f"{per_1000['upgraded_as_built'] / 60:.1f} min projected, {failed['upgraded_as_built']} failed",
+            f"{per_1000['upgraded_as_built'] / 60:.1f} min projected, {scaled_1000['upgraded_as_built'] / 60:.1f} "
+            f"by scaling, {failed['upgraded_as_built']} failed",
         ),
     ]
     line = "; ".join(f"goal: {what}: {'met' if ok else 'missed'} ({shown})" for what, ok, shown in goals)

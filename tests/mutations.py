@@ -312,10 +312,24 @@ MUTATIONS = [
         ("tests/test_wind_statistics.py",),
     ),
     (
+        "the lines' FFT sum without the conjugate lines (a complex, not a real, inverse FFT's half)",
+        "arecibo_casadi/spectral.py",
+        "hermitian = 0.5 * (spectrum[:, :half] + np.conj(spectrum[:, (n - np.arange(half)) % n]))",
+        "hermitian = spectrum[:, :half]",
+        ("tests/test_wind_statistics.py",),
+    ),
+    (
+        "the run's outputs read from the states' memory untransposed",
+        "arecibo_casadi/simulate/metrics.py",
+        "args = [np.ascontiguousarray(given[name].T if given[name].ndim == 2 else given[name])",
+        "args = [np.ascontiguousarray(given[name])",
+        ("tests/test_simulate.py",),
+    ),
+    (
         "the lines' FFT sum read one sample late",
         "arecibo_casadi/spectral.py",
-        "return full[:, np.arange(times.size) % n].real",
-        "return full[:, (np.arange(times.size) + 1) % n].real",
+        "return full[:, np.arange(times.size) % n]",
+        "return full[:, (np.arange(times.size) + 1) % n]",
         ("tests/test_wind_statistics.py",),
     ),
     (

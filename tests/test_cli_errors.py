@@ -118,8 +118,8 @@ def test_exit_2_read_only_folder(tmp_path, capsys):
 
 
 def test_jit_builds_in_the_cache_never_in_the_current_folder(tmp_path, monkeypatch):
-    """rk4 --jit compiles its step into ARECIBO_JIT_DIR/compiled once: a second process loads the library (the file
-    is not rebuilt), the current folder stays empty, and a build folder left by a dead process is removed."""
+    """rk4 --jit compiles its step (and the run's outputs) into ARECIBO_JIT_DIR/compiled once: a second process loads
+    the libraries (the files are not rebuilt), the current folder stays empty, and a build folder left by a dead process is removed."""
     import shutil
 
     if shutil.which("gcc") is None:
@@ -137,11 +137,12 @@ def test_jit_builds_in_the_cache_never_in_the_current_folder(tmp_path, monkeypat
     assert list(work.iterdir()) == []
     assert not stale.exists()
     (lib,) = (jit_dir / "compiled").glob("fn-rk4_step-*.so")
-    built = lib.stat().st_mtime_ns
+    (outputs,) = (jit_dir / "compiled").glob("fn-outputs-*.so")  # the run's metrics, compiled with its integrator
+    built = lib.stat().st_mtime_ns, outputs.stat().st_mtime_ns
     r = subprocess.run(cmd, cwd=work, env=env, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
-    assert [q.name for q in (jit_dir / "compiled").iterdir()] == [lib.name]
-    assert lib.stat().st_mtime_ns == built  # loaded, not compiled again
+    assert sorted(q.name for q in (jit_dir / "compiled").iterdir()) == sorted([lib.name, outputs.name])
+    assert (lib.stat().st_mtime_ns, outputs.stat().st_mtime_ns) == built  # loaded, not compiled again
     assert list(work.iterdir()) == []
 
 

@@ -102,13 +102,14 @@ def test_a_runner_that_returns_the_wrong_shape_is_an_error(registered):
 @pytest.mark.parametrize("integrator", ["rk4", "radau5"])
 def test_jit_from_the_shared_cache_gives_the_uncompiled_result(integrator, tmp_path, monkeypatch):
     """The compiled RK4 step and Radau stage function (jit.compiled_function, a fresh cache) agree with CasADi's
-    virtual machine to round-off over 5 s of the base case."""
+    virtual machine to round-off over 5 s of the base case; the run's outputs are compiled once beside them."""
     monkeypatch.setenv("ARECIBO_JIT_DIR", str(tmp_path / "jit"))
     cfg = original()
     eq = solve_equilibrium(cfg)
     runs = [simulate(cfg, WIND, 5.0, integrator=integrator, reference=eq, jit=jit) for jit in (False, True)]
-    libs = list((tmp_path / "jit" / "compiled").glob("fn-*.so"))
-    assert len(libs) == 1
+    libs = sorted(q.name for q in (tmp_path / "jit" / "compiled").glob("fn-*.so"))
+    # the integrator's own function and the run's outputs (evaluated compiled where the integrator is)
+    assert len(libs) == 2 and sum(name.startswith("fn-outputs-") for name in libs) == 1, libs
     cols = ["cm_x_m", "cm_y_m", "cm_z_m"]
     np.testing.assert_allclose(runs[0].frame[cols].to_numpy(), runs[1].frame[cols].to_numpy(), rtol=0, atol=1e-9)
     assert runs[0].stats["n_steps"] == runs[1].stats["n_steps"]

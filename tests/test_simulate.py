@@ -208,3 +208,30 @@ def test_steady_wind_is_ramped_as_in_the_thesis(base_rk4):
     speed = np.hypot(f.wind_x_m_s, f.wind_y_m_s)
     assert speed[f.time_s <= 0.1].max() == 0.0 and speed[f.time_s >= 1.1].min() == pytest.approx(10.0)
     assert base_rk4.wind.ramp == Ramp()
+
+
+def test_the_outputs_over_a_run_are_the_system_functions_at_each_sample(eq0):
+    """The run's metrics come from :func:`outputs_over` (CasADi's buffer interface on the arrays' own memory,
+    compiled where the run's integrator is): each sample's outputs are the one-sample outputs Function's at that
+    sample, to the bit, with one parameter vector for every sample or one column per sample."""
+    from arecibo_casadi.infra.jit import compiler
+    from arecibo_casadi.model.assemble import build_system, structure_of
+    from arecibo_casadi.simulate.metrics import outputs_over
+
+    structure = structure_of(original())
+    f = build_system(structure).outputs
+    rng = np.random.default_rng(4)
+    n = 37
+    states = eq0.state[:, None] + 1e-2 * rng.normal(size=(eq0.state.size, n))
+    wind = rng.normal(size=(3, n))
+    p = np.asarray(model_parameters(original()), dtype=float)
+    columns = p[:, None] * (1.0 + 1e-3 * rng.normal(size=(p.size, n)))
+    for compiled in (False, True) if compiler() is not None else (False,):
+        for par in (p, columns):
+            got = outputs_over(structure, states, wind, par, compiled=compiled)
+            for j in (0, 17, n - 1):
+                one = f(x=states[:, j], w=wind[:, j], p=par if par.ndim == 1 else par[:, j])
+                for name in f.name_out():
+                    assert np.array_equal(got[name][:, j], np.asarray(one[name]).ravel()), (compiled, name, j)
+    with pytest.raises(ValueError, match="p has"):
+        outputs_over(structure, states, wind, p[:-1])

@@ -84,7 +84,9 @@ def test_an_invalid_configuration_is_refused_before_any_case_runs(tmp_path):
 
 def test_run_columns_a_simulation_would_refuse_are_refused_before_any_case_runs(tmp_path):
     """An unknown integrator, a jit the integrator cannot take, a jit that is not a bool, a tolerance out of (0, 1)
-    or given to a fixed-step integrator: refused up front, by row."""
+    or given to a fixed-step integrator, a step below 0, above the output step or given to an adaptive integrator,
+    an order that is not a whole number, above the integrator's or given to one without: refused up front, by
+    row."""
     for extra, match in (
         ({"integrator": ["rk4", "rk5"]}, "row 1: integrator"),
         ({"integrator": "cvodes-bdf", "jit": [False, True]}, "row 1: jit"),
@@ -92,11 +94,40 @@ def test_run_columns_a_simulation_would_refuse_are_refused_before_any_case_runs(
         ({"integrator": "radau5-adaptive", "rtol": [1e-6, 2.0]}, "row 1: rtol"),
         ({"integrator": "radau5-adaptive", "atol": [1e-8, -1.0]}, "row 1: atol"),
         ({"rtol": [math.nan, 1e-6]}, "row 1: rtol"),  # the default rk4 is fixed-step: no tolerances
+        ({"step_s": [0.01, -0.01]}, "row 1: step_s"),
+        ({"step_s": [0.01, 0.5]}, "row 1: step_s"),  # above the output step
+        ({"integrator": "radau5-adaptive", "step_s": [math.nan, 0.01]}, "row 1: step_s"),  # adaptive: tolerances
+        ({"integrator": "cvodes-bdf", "max_order": [3, 2.5]}, "row 1 column 'max_order'"),
+        ({"integrator": "cvodes-bdf", "max_order": [3, 6]}, "row 1: max_order"),  # BDF at most 5
+        ({"integrator": ["cvodes-bdf", "radau5-adaptive"], "max_order": 3}, "row 1: max_order"),
     ):
         cases = pd.DataFrame({"wind_speed_m_s": [5.0, 5.0], "duration_s": 1.0, **extra})
         with pytest.raises(ConfigError, match=match):
             run_sweep(cases, workers=1, cache_dir=tmp_path, progress=False)
     assert not list(tmp_path.glob("*.json"))
+
+
+def test_a_case_tables_step_and_order_are_the_runs(tmp_path):
+    """``step_s`` (fixed-step) and ``max_order`` (CVODES) reach the run: the same numbers as simulate given them,
+    and other numbers than the integrator's defaults."""
+    from arecibo_casadi import SteadyWind, original, simulate, solve_equilibrium
+
+    eq0 = solve_equilibrium(original())
+    wind = SteadyWind(speed_m_s=10.0)
+    for extra, kwargs in (
+        ({"integrator": "rk4", "step_s": 0.01}, {"integrator": "rk4", "step_s": 0.01}),
+        ({"integrator": "cvodes-bdf", "max_order": 2}, {"integrator": "cvodes-bdf", "max_order": 2}),
+    ):
+        cases = pd.DataFrame([{"wind_speed_m_s": 10.0, "duration_s": 3.0, **extra}])
+        res = run_sweep(cases, workers=1, cache_dir=tmp_path, progress=False)
+        assert res.error.iloc[0] == ""
+        sim = simulate(original(), wind, 3.0, reference=eq0, **kwargs)
+        assert res.solver_n_steps.iloc[0] == sim.stats["n_steps"]
+        assert res.error_in_fp_m_rms.iloc[0] == pytest.approx(
+            sim.indicators.loc["error_in_fp_m", "rms"], rel=1e-12, abs=0.0
+        )
+        default = simulate(original(), wind, 3.0, reference=eq0, integrator=kwargs["integrator"])
+        assert sim.stats["n_steps"] != default.stats["n_steps"]
 
 
 def test_case_identity():

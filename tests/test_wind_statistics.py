@@ -156,15 +156,17 @@ def test_the_lines_summed_by_fft_are_the_direct_sum():
     from arecibo_casadi.spectral import _sum_lines, _sum_lines_fft
 
     rng = np.random.default_rng(0)
-    df = 1.0 / 480.0
-    omega = 2.0 * math.pi * np.arange(1, 3000) * df
-    c = rng.normal(size=(3, omega.size)) + 1j * rng.normal(size=(3, omega.size))
-    for t0 in (0.0, 37.3):
-        times = t0 + 0.1 * np.arange(2000)
-        direct = (c @ np.exp(1j * np.outer(omega, times))).real
-        fast = _sum_lines_fft(c, omega, times)
-        assert fast is not None
-        assert np.max(np.abs(fast - direct)) <= 1e-10 * np.max(np.abs(direct))
+    # an even and an odd number of bins (the real inverse FFT's half-spectrum ends differently), lines beyond it
+    for period_s in (480.1, 480.0):
+        df = 1.0 / period_s
+        omega = 2.0 * math.pi * np.arange(1, 6000) * df
+        c = rng.normal(size=(3, omega.size)) + 1j * rng.normal(size=(3, omega.size))
+        for t0 in (0.0, 37.3):
+            times = t0 + 0.1 * np.arange(2000)
+            direct = (c @ np.exp(1j * np.outer(omega, times))).real
+            fast = _sum_lines_fft(c, omega, times)
+            assert fast is not None
+            assert np.max(np.abs(fast - direct)) <= 1e-10 * np.max(np.abs(direct))
     # incommensurate: random frequencies, or a step that does not divide the period
     assert _sum_lines_fft(c, omega * (1 + rng.uniform(0, 0.01, omega.size)), times) is None
     assert _sum_lines_fft(c, omega, t0 + 0.0937 * np.arange(2000)) is None

@@ -84,7 +84,9 @@ def _simulation(
     """The :class:`Simulation` of a finished run: its time series, indicators (after ``statistics_from_s``) and
     statistics."""
     p_run = loop.parameters_at(times, p) if inputs is not None else p
-    data = time_series_columns(structure, times, states, wind_field.velocity(times), p_run, reference)
+    data = time_series_columns(
+        structure, times, states, wind_field.velocity(times), p_run, reference, compiled=loop.compiled
+    )
     extras = {} if inputs is None else {"decisions": inputs.log, "operation": inputs.describe()}
     if inputs is not None and inputs.controller is not None:
         from arecibo_casadi.control.inputs import jack_moves

@@ -35,7 +35,7 @@ from arecibo_casadi.model.geometry import derive
 from arecibo_casadi.model.loads import group_index
 from arecibo_casadi.model.wind import CALM, SteadyWind, WindField
 from arecibo_casadi.simulate.integrators import FAILURE_INTEGRATOR, SolverOptions, get_backend
-from arecibo_casadi.simulate.metrics import chain_label, mapped_outputs, time_series
+from arecibo_casadi.simulate.metrics import chain_label, outputs_over, time_series
 from arecibo_casadi.simulate.problem import IDLE_EVENT, ProblemShape, build_problem, chain_scales
 from arecibo_casadi.simulate.run import RunLoop, as_wind_field, output_steps, run_parameters
 
@@ -580,7 +580,7 @@ class _Cascade:
         scales = np.array([chain_scales(t, self.events.ravel(), self.shape.event_chains, n_chains)[0] for t in times]).T
         pm = _parameter_columns(self.problem, self.p, self.events, times, self.shape)
         w = np.tile(self.field.mean.vector(), (x.shape[1], 1)).T
-        top = np.asarray(mapped_outputs(self.structure, x.shape[1])(x=x, w=w, p=pm)["tower_top_force"])
+        top = outputs_over(self.structure, x, w, pm)["tower_top_force"]
         top = top.reshape(-1, x.shape[1])
         u = np.zeros((len(self.slots), x.shape[1]))
         for k, s_ in enumerate(self.slots):

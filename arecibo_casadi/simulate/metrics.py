@@ -67,14 +67,52 @@ INDICATOR_METRICS = (
 )
 
 
+#: the compiler flags of the compiled outputs Function (a run with its integrator compiled evaluates them in C)
+OUTPUT_FLAGS = ("-O1",)
+
+
 @functools.lru_cache(maxsize=64)
-def mapped_outputs(structure: Structure, n: int) -> ca.Function:
-    """The outputs Function mapped over n samples, built once per (structure, n)."""
-    return build_system(structure).outputs.map(n)
+def mapped_outputs(structure: Structure, n: int, shared_p: bool = False, compiled: bool = False) -> ca.Function:
+    """The outputs Function mapped over n samples, built once per (structure, n, shared_p, compiled): with
+    ``shared_p`` one parameter column for every sample (not repeated n times); ``compiled``, the one-sample Function
+    compiled into the shared cache (:func:`arecibo_casadi.infra.jit.compiled_function`) and mapped."""
+    f = build_system(structure).outputs
+    if compiled:
+        from arecibo_casadi.infra.jit import compiled_function
+
+        f = compiled_function(f, *OUTPUT_FLAGS)
+    return f.map(f"outputs_{n}", "serial", n, [f.index_in("p")] if shared_p else [], [])
+
+
+def outputs_over(structure: Structure, states, wind_velocity, p, compiled: bool = False) -> dict[str, np.ndarray]:
+    """The outputs of the system Function (name -> (rows, n) array) at n samples: absolute ``states`` (nx, n), the
+    air velocity ``wind_velocity`` (3, n) and the parameters ``p`` (one vector for every sample, or one column per
+    sample). ``compiled``: evaluated by the compiled Function (the same arithmetic; the run's integrator compiled).
+
+    Evaluated through CasADi's buffer interface on the arrays' own memory: converting a 600 s run's states to a DM
+    and its outputs back cost twice the evaluation itself (0.09 of 0.15 s at 5 elements, measured)."""
+    states = np.asarray(states, dtype=float)
+    n = states.shape[1]
+    p = np.asarray(p, dtype=float)
+    shared = p.ndim == 1 or p.shape[1] == 1
+    fn = mapped_outputs(structure, n, shared, bool(compiled))
+    given = {"x": states, "w": np.asarray(wind_velocity, dtype=float), "p": p.ravel() if shared else p}
+    buf, trigger = fn.buffer()
+    # CasADi's matrices are column-major: a (rows, n) input is the C-ordered (n, rows) array, an output likewise
+    args = [np.ascontiguousarray(given[name].T if given[name].ndim == 2 else given[name]) for name in fn.name_in()]
+    for i, a in enumerate(args):
+        if a.size != fn.nnz_in(i):
+            raise ValueError(f"outputs_over: {fn.name_in(i)} has {a.size} values, the outputs need {fn.nnz_in(i)}")
+        buf.set_arg(i, memoryview(a))
+    res = [np.empty((fn.size2_out(i), fn.size1_out(i))) for i in range(fn.n_out())]
+    for i, r in enumerate(res):
+        buf.set_res(i, memoryview(r))
+    trigger()
+    return {name: r.T for name, r in zip(fn.name_out(), res, strict=True)}
 
 
 def time_series_columns(
-    structure: Structure, times, states, wind_velocity, p, reference, area_scale=None, config=None
+    structure: Structure, times, states, wind_velocity, p, reference, area_scale=None, config=None, compiled=False
 ) -> dict[str, np.ndarray]:
     """Metrics at every time (name -> array over the times) from absolute states (nx, n) and the air velocity
     (n, 3). Plain arrays: pandas (0.5 s to import) is needed only where a DataFrame is asked for.
@@ -83,7 +121,8 @@ def time_series_columns(
     defines the focal plane and the tower-top rest positions. ``p`` is the parameter vector, or one column per
     time (a failure run, :mod:`arecibo_casadi.simulate.failure`); ``area_scale`` (chains, n) is then each chain's
     remaining area fraction, by which a surviving real cable's share of its chain's force grows. ``config`` names
-    the network's cable groups (default the reference's configuration).
+    the network's cable groups (default the reference's configuration). ``compiled``: the outputs evaluated by
+    their compiled Function (:func:`outputs_over`), as a run whose integrator is compiled does.
     """
     from arecibo_casadi.model.geometry import derive
     from arecibo_casadi.model.loads import group_index
@@ -92,7 +131,7 @@ def time_series_columns(
     lay = structure.state_layout
     states = np.asarray(states)
     n = states.shape[1]
-    out = mapped_outputs(structure, n)(x=states, w=np.asarray(wind_velocity).T, p=p)
+    out = outputs_over(structure, states, np.asarray(wind_velocity).T, p, compiled)
     deflection = np.asarray(out["tower_deflection"])  # (3, n)
     nc = lay.n_chains
     tensions = np.asarray(out["tensions"]).reshape(nc, structure.n_elements, n)

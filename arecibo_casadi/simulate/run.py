@@ -166,6 +166,11 @@ class RunLoop:
         return self._runners[key]
 
     @property
+    def compiled(self) -> bool:
+        """Whether the run's integrator ran compiled code of ours (its metrics are then evaluated compiled too)."""
+        return any(r.compiled for r in self._runners.values())
+
+    @property
     def step_s(self) -> float | None:
         """The fixed step of the first runner built (None for adaptive integrators or before any)."""
         return next(iter(self._runners.values())).step_s if self._runners else None
@@ -279,7 +284,7 @@ class RunLoop:
             "n_nonlinear_failures": st.n_nonlinear_failures,
             "last_order": st.last_order,
             "n_chunks": self.n_chunks,
-            "compiled": any(r.compiled for r in self._runners.values()),
+            "compiled": self.compiled,
             **st.extra,
             "wall_time_s": wall_s,
             "build_time_s": self.build_time_s,

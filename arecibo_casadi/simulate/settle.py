@@ -35,7 +35,7 @@ from arecibo_casadi.model.geometry import attachment_body_m, derive, tower_rest_
 from arecibo_casadi.model.instruments import body_offset_m
 from arecibo_casadi.model.wind import CALM, SteadyWind, WindField
 from arecibo_casadi.simulate.integrators import DEFAULT_INTEGRATORS, SolverOptions, get_backend
-from arecibo_casadi.simulate.metrics import mapped_outputs
+from arecibo_casadi.simulate.metrics import outputs_over
 from arecibo_casadi.simulate.problem import ProblemShape, build_problem
 from arecibo_casadi.simulate.run import RunLoop, check_number, run_parameters
 
@@ -157,7 +157,7 @@ def _history(structure, times: np.ndarray, states: np.ndarray, wind: SteadyWind,
 
     lay = structure.state_layout
     n = len(times)
-    out = mapped_outputs(structure, n)(x=states, w=np.tile(wind.vector(), (n, 1)).T, p=p)
+    out = outputs_over(structure, states, np.tile(wind.vector(), (n, 1)).T, p)
     return pd.DataFrame(
         {
             "time_s": times,

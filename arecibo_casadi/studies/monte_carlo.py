@@ -51,9 +51,10 @@ DURATION_S = 600.0
 SPIN_UP_S = 0.0
 #: the runs' tolerances (radau5-adaptive, on the displacement from the start): a statistic needs its run to a small
 #: fraction of its sampling interval (about 2 % at 20 seeds), not the library's default 1e-6. At 1e-4 and 1e-6 a
-#: 600 s run of the base case has its rms within 2e-5 and its states within 3e-4 of their standard deviation of
-#: a run at 1e-9, for 0.43 times the Newton iterations of the default (measured: `python
-#: benchmarks/bench_wind_statistics.py`, its tolerance table; tests/test_wind_statistics.py checks a short case)
+#: 600 s run at 10 m/s (both presets, intensities 0.1 and 0.2) has every metric's rms within 6e-5 of itself, its
+#: maxima within 2e-4 and its histories within 7e-4 of their standard deviation of a run at 1e-9, for 0.29-0.46
+#: times the Newton iterations of the default (measured: `python benchmarks/bench_wind_statistics.py`, its
+#: tolerance table; tests/test_wind_statistics.py checks a short case)
 RTOL, ATOL = 1e-4, 1e-6
 #: the Gaussian records of the spectral maxima: records, durations per record (issue 37 item 2)
 SYNTHESIS_RECORDS = 64
