@@ -529,7 +529,7 @@ REFUSALS = {
         "ramp_end": lambda a: _refuse_failure_ramp(a) or _refuse_ramp(a) or _refuse_ramp_in_mean_wind(a),
         "no_ramp": lambda a: _refuse_failure_ramp(a) or _no_wind(a) or _refuse_ramp_in_mean_wind(a),
         "start": lambda a: (
-            "a failure run starts from its own equilibrium"
+            _failure_refuses("start_from")
             if _failure_run(a)
             else _start_rule(a)
             or (
@@ -538,8 +538,8 @@ REFUSALS = {
                 else None
             )
         ),
-        "statistics_from": lambda a: "a failure run reports its events, not indicators" if _failure_run(a) else None,
-        "start_from": lambda a: "a failure run starts from its own equilibrium" if _failure_run(a) else None,
+        "statistics_from": lambda a: _failure_refuses("statistics_from_s") if _failure_run(a) else None,
+        "start_from": lambda a: _failure_refuses("start_from") if _failure_run(a) else None,
         "max_order": _refuse_max_order,
         "rtol": _refuse_tolerance,
         "atol": _refuse_tolerance,
@@ -552,20 +552,20 @@ REFUSALS = {
             if a.out is not None
             else "it is the format of the files that --out writes: give --out"
         ),
-        "track": lambda a: "a failure run does not move the dome" if _failure_run(a) else None,
+        "track": lambda a: _failure_refuses("track") if _failure_run(a) else None,
         "azimuth_deg": lambda a: "the --track's first waypoint sets it" if a.track else None,
         "zenith_deg": lambda a: "the --track's first waypoint sets it" if a.track else None,
         "carriage_zenith_deg": lambda a: "the --track's first waypoint sets it" if a.track else None,
-        "temperature_ramp": lambda a: "a failure run holds the temperature" if _failure_run(a) else None,
+        "temperature_ramp": lambda a: _failure_refuses("temperature_ramp_k") if _failure_run(a) else None,
         "sensors": lambda a: (
-            "a failure run does not move the jacks"
+            _failure_refuses("controller")
             if _failure_run(a)
             else None
             if a.controller
             else "the sensors are what a controller reads: give --controller"
         ),
         "controller": lambda a: (
-            "a failure run does not move the jacks"
+            _failure_refuses("controller")
             if _failure_run(a)
             else None
             if _tiedown_mode(a) == "locked"
@@ -1030,51 +1030,30 @@ def _refuse_ramp_in_mean_wind(args):
     return None
 
 
+def _failure_refuses(attr: str) -> str:
+    """Why a failure run refuses a run option (the request's own statement, read where a flag is refused)."""
+    from arecibo_casadi.simulate.request import FAILURE_REFUSES
+
+    return FAILURE_REFUSES[attr]
+
+
 def _failure_run(args) -> bool:
     return bool(args.break_cable) or bool(args.socket_slip) or args.cascade
 
 
 def cmd_failure(args) -> int:
     """``arecibo simulate`` with --break-cable or --cascade: a failure run (:mod:`arecibo_casadi.simulate.failure`)."""
-    from arecibo_casadi.model.wind import WindField
     from arecibo_casadi.report.folders import ensure_writable_dir
-    from arecibo_casadi.simulate.failure import (
-        COLLAPSE_DROP_M,
-        RUPTURE_S,
-        CableBreak,
-        SocketSlip,
-        parse_threshold,
-        simulate_failure,
-    )
+    from arecibo_casadi.simulate.request import RunRequest
 
     config = config_from_args(args)
-    breaks = [CableBreak.parse(text) for text in (args.break_cable or [])]
-    slips = [SocketSlip.parse(text) for text in (args.socket_slip or [])]
-    threshold = parse_threshold(args.failure_threshold) if args.failure_threshold is not None else 1.0
-    base = wind_field_from_args(args)
-    wind = WindField(mean=base.mean, ramp=None, turbulence=base.turbulence)  # from the steady-wind equilibrium
+    # the flags as one request (events included): its keywords are simulate_failure's, stated once
+    request = RunRequest.from_args(args)
+    request.check_events()
+    request.failure_keywords()  # the breaks, slips and threshold parsed (refused) before a folder is made
     out = ensure_writable_dir("--out", args.out) if args.out is not None else None
-    _estimate_run(args, config, wind)
-    run = simulate_failure(
-        config,
-        wind,
-        args.duration,
-        breaks=breaks,
-        slips=slips,
-        cascade=args.cascade,
-        threshold=threshold,
-        rupture_s=RUPTURE_S if args.rupture_time is None else args.rupture_time,
-        collapse_drop_m=COLLAPSE_DROP_M if args.collapse_drop is None else args.collapse_drop,
-        integrator=args.integrator,
-        output_step_s=args.output_step,
-        rtol=args.rtol,
-        atol=args.atol,
-        step_s=args.step,
-        max_order=args.max_order,
-        jit=args.jit,
-        jacks=args.failure_jacks or "locked",
-        extra_damping_per_s=0.0 if args.extra_damping is None else args.extra_damping,
-    )
+    _estimate_run(args, config, request.failure_wind_field())
+    run = request.run(config)
     summary = run.summary()
     fallback = False
     if out is not None:
@@ -1150,12 +1129,10 @@ def _print_failure_run(config, run, summary: dict) -> None:
 
 
 def _save_run(args) -> None:
-    """``--save-run FILE``: the run request of the flags given, written before the run (a failure run's events are
-    not in a request yet: refused)."""
+    """``--save-run FILE``: the run request of the flags given (a failure run's events included), written before the
+    run."""
     from arecibo_casadi.simulate.request import RunRequest
 
-    if _failure_run(args):
-        raise ConfigError("--save-run", args.save_run, "a plain run's file (a failure run's events are not in it yet)")
     path = Path(args.save_run)
     if path.is_dir() or not path.parent.is_dir():
         raise ConfigError("--save-run", args.save_run, "a file in an existing folder")

@@ -572,7 +572,10 @@ def solve_equilibrium(
     if not calm and reference is None:
         reference = solve_equilibrium(config, CALM, tol=tol, max_iter=max_iter)
     if guess is None:
-        guess = reference.q if (reference is not None and not calm) else initial_guess(config)
+        # the zero-wind state where it is this structure's (a reference of another network, such as the intact one
+        # of a failure run whose break removed a whole chain, has other nodes: the geometric guess then)
+        same = reference is not None and structure_of(reference.config) == structure
+        guess = reference.q if (same and not calm) else initial_guess(config)
 
     method, cont_steps = "newton", 0
     q, res, iters = _newton(structure, system, guess, wp, tol, max_iter)

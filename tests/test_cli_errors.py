@@ -119,7 +119,8 @@ def test_exit_2_read_only_folder(tmp_path, capsys):
 
 def test_jit_builds_in_the_cache_never_in_the_current_folder(tmp_path, monkeypatch):
     """rk4 --jit compiles its step (and the run's outputs) into ARECIBO_JIT_DIR/compiled once: a second process loads
-    the libraries (the files are not rebuilt), the current folder stays empty, and a build folder left by a dead process is removed."""
+    the libraries (the files are not rebuilt), the current folder stays empty, and a build folder left by a dead
+    process is removed."""
     import shutil
 
     if shutil.which("gcc") is None:

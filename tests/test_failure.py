@@ -222,3 +222,20 @@ def test_events_are_named_as_given_once_each_and_a_collapse_says_so(capsys):
     events = [line for line in out.splitlines() if line.startswith("  t = ")]
     assert len(events) == len(set(line.split(" s  ", 1)[1] for line in events)) >= 4, events
     assert "0 of 4 left" in out and "collapsed" in out and "nan" not in out
+
+
+def test_a_break_that_removes_a_whole_chain_in_wind_solves_its_after_state():
+    """As built, T3's aux cable on its own chain breaks at 5 m/s: the network after the break has a chain fewer
+    (other nodes than the intact reference's), so its steady-wind equilibrium starts from the geometric guess, not
+    the intact zero-wind state (that was a shape error from CasADi, a traceback for a valid run); the run's
+    'after' is the removal network's own equilibrium."""
+    from arecibo_casadi.config import presets
+
+    config = presets.upgraded_as_built()
+    wind = SteadyWind(speed_m_s=5.0)
+    run = simulate_failure(config, wind, 1.0, breaks=[CableBreak.parse("T3:aux:1@0.5")])
+    assert run.status == "survived"
+    assert run.after.q.size < run.before.q.size
+    # the same root from the removal network's own zero-wind state (another Newton path)
+    own = solve_equilibrium(run.after.config, wind, reference=solve_equilibrium(run.after.config))
+    np.testing.assert_allclose(run.after.q, own.q, rtol=0, atol=1e-7)

@@ -61,8 +61,40 @@ def test_a_flag_beside_the_files_own_and_a_bad_file_are_one_line_each(tmp_path, 
         assert cli.main(["simulate", *argv]) == 2
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and named in err, err
-    assert cli.main(["simulate", "--duration", "2", "--break-cable", "M4-4@1", "--save-run", str(path)]) == 2
-    assert "--save-run" in capsys.readouterr().err
+
+
+def test_a_failure_runs_events_are_in_its_request_through_every_face(tmp_path, capsys):
+    """Issue 34 item 1: the breaks, the cascade and their settings are the request's ``events.*``: the flags, the
+    file they save (``--save-run``, read back by ``--run``) and ``RunRequest.run`` give one request and the same
+    numbers (to the bit); a setting of the events without events, or a plain run's option beside them, is refused
+    naming it."""
+    from arecibo_casadi import original
+
+    flags = ["--duration", "2", "--break-cable", "T3:main:1@0.5", "--cascade", "--failure-threshold", "main=0.9"]
+    path = tmp_path / "failure.toml"
+    assert cli.main(["simulate", *flags, "--save-run", str(path), "--json"]) == 0
+    by_flags = json.loads(capsys.readouterr().out)
+    request = RunRequest.read(path)
+    assert request.breaks == ("T3:main:1@0.5",) and request.cascade and request.threshold == "main=0.9"
+    assert RunRequest.from_mapping(request.to_mapping()) == request
+    assert cli.main(["simulate", "--run", str(path), "--json"]) == 0
+    by_file = json.loads(capsys.readouterr().out)
+    by_api = request.run(original()).summary()
+    by_api = json.loads(json.dumps(by_api, default=float))
+    for summary in (by_file, by_api):
+        for key in ("status", "events", "cables", "platform_drop_peak_m", "tilt_peak_rad", "before", "after"):
+            assert summary[key] == by_flags[key], key
+    for given, named in (
+        ({"threshold": "0.9"}, "events.threshold"),
+        ({"rupture_s": 0.02}, "events.rupture_s"),
+        ({"breaks": ("T3:main:1@0.5",), "controller": "tietrk"}, "operation.controller"),
+        ({"cascade": True, "statistics_from_s": 1.0}, "statistics_from_s"),
+        ({"cascade": True, "start": "mean_wind"}, "start"),
+    ):
+        with pytest.raises(ConfigError, match=named):
+            RunRequest(duration_s=2.0, **given).run(original())
+    with pytest.raises(ConfigError, match="events.breaks"):
+        RunRequest(breaks="T3:main:1@0.5")
 
 
 def test_a_case_table_row_is_the_same_request_and_the_same_numbers(tmp_path, capsys):

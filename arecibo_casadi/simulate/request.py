@@ -8,9 +8,10 @@ command line beside the file's is refused as given twice), ``--save-run FILE`` w
 and :meth:`RunRequest.run` calls :func:`~arecibo_casadi.simulate.simulate` with the same values.
 
 A given start is a saved run's last state (``start.from_run``: a folder of ``arecibo simulate --out``, of the
-same configuration), so a run continues another. Not yet in a request: the failure runs' events (breaks, slips,
-the cascade) and a state given as numbers (``simulate(x0=...)``); a file naming one is refused with the names it
-may hold.
+same configuration), so a run continues another. A failure run's events are the ``events.*`` names (breaks and
+slips as the flags spell them, the cascade and its settings): :meth:`RunRequest.run` then calls
+:func:`~arecibo_casadi.simulate.failure.simulate_failure`. Not yet in a request: a state given as numbers
+(``simulate(x0=...)``); a file naming one is refused with the names it may hold.
 """
 
 from __future__ import annotations
@@ -58,6 +59,22 @@ RUN_FIELDS: dict[str, tuple[str, str, type]] = {
     "operation.temperature_ramp_k": ("temperature_ramp_k", "--temperature-ramp", float),
     "operation.controller": ("controller", "--controller", str),
     "operation.sensors": ("sensors", "--sensors", str),
+    "events.breaks": ("breaks", "--break-cable", tuple),
+    "events.slips": ("slips", "--socket-slip", tuple),
+    "events.cascade": ("cascade", "--cascade", bool),
+    "events.threshold": ("threshold", "--failure-threshold", str),
+    "events.rupture_s": ("rupture_s", "--rupture-time", float),
+    "events.collapse_drop_m": ("collapse_drop_m", "--collapse-drop", float),
+    "events.jacks": ("failure_jacks", "--failure-jacks", str),
+}
+#: what a failure run (breaks, slips or the cascade) refuses, and why: the plain run's start, window and operation
+FAILURE_REFUSES = {
+    "statistics_from_s": "a failure run reports its events, not indicators",
+    "start_from": "a failure run starts from its own equilibrium",
+    "track": "a failure run does not move the dome",
+    "temperature_ramp_k": "a failure run holds the temperature",
+    "controller": "a failure run does not move the jacks",
+    "sensors": "a failure run does not move the jacks",
 }
 #: the request's attributes that are :class:`~arecibo_casadi.model.wind.Turbulence`'s fields of the same name
 TURBULENCE_NAMES = tuple(
@@ -70,6 +87,11 @@ _DESTS = {
     "synthesis": "gust_synthesis",
     "step_s": "step",
     "points_per_cable": "gust_points_per_cable",
+    "breaks": "break_cable",
+    "slips": "socket_slip",
+    "threshold": "failure_threshold",
+    "rupture_s": "rupture_time",
+    "collapse_drop_m": "collapse_drop",
 }
 
 
@@ -116,11 +138,26 @@ class RunRequest:
     temperature_ramp_k: float | None = None
     controller: str | None = None
     sensors: str | None = None
+    #: a failure run's events (:mod:`~arecibo_casadi.simulate.failure`): cable breaks and socket slips as
+    #: ``arecibo simulate --break-cable`` / ``--socket-slip`` spell them, the cascade, its failure threshold (a
+    #: utilisation or ``KIND=U,...``), the rupture time (s), the drop that counts as collapse (m) and the jacks
+    breaks: tuple[str, ...] | None = None
+    slips: tuple[str, ...] | None = None
+    cascade: bool = False
+    threshold: str | None = None
+    rupture_s: float | None = None
+    collapse_drop_m: float | None = None
+    failure_jacks: str | None = None
 
     def __post_init__(self):
         for name, (attr, _flag, kind) in RUN_FIELDS.items():
             v = getattr(self, attr)
             if v is None:
+                continue
+            if kind is tuple:
+                if isinstance(v, str) or not isinstance(v, (list, tuple)) or not all(isinstance(e, str) for e in v):
+                    raise ConfigError(name, v, "a list of strings")
+                object.__setattr__(self, attr, tuple(v) or None)
                 continue
             ok = isinstance(v, bool) if kind is bool else isinstance(v, kind) and not isinstance(v, bool)
             if kind is float and isinstance(v, int) and not isinstance(v, bool):
@@ -186,6 +223,9 @@ class RunRequest:
                 continue
             if attr == "ramp":
                 out.append("--no-ramp")
+            elif kind is tuple:
+                for item in v:
+                    out += [flag, item]
             elif kind is bool:
                 out.append(flag if v else "--no-" + flag[2:])
             else:
@@ -229,12 +269,69 @@ class RunRequest:
             )
         return WindField(mean=mean, ramp=ramp, turbulence=turbulence)
 
+    @property
+    def is_failure(self) -> bool:
+        """Whether this is a failure run: a break, a slip or the cascade."""
+        return bool(self.breaks) or bool(self.slips) or self.cascade
+
+    def check_events(self) -> None:
+        """Refuse what a failure run cannot take (:data:`FAILURE_REFUSES`) and the events' settings without the
+        events they set (ConfigError naming the field); the rules the command line's flags follow."""
+        if self.is_failure:
+            for attr, why in FAILURE_REFUSES.items():
+                if getattr(self, attr) is not None:
+                    raise ConfigError(_dotted(attr), getattr(self, attr), f"left out: {why}")
+            if self.start not in (None, "rest"):
+                raise ConfigError("start", self.start, "left out: a failure run starts from its own equilibrium")
+            return
+        if self.threshold is not None:
+            raise ConfigError("events.threshold", self.threshold, "left out: it is the cascade's (events.cascade)")
+        for attr in ("rupture_s", "collapse_drop_m", "failure_jacks"):
+            if getattr(self, attr) is not None:
+                raise ConfigError(_dotted(attr), getattr(self, attr), "left out: there is no break (events.breaks)")
+
     def run(self, config, **keywords):
-        """Run it: :func:`~arecibo_casadi.simulate.simulate` of ``config`` with this request's values
-        (``keywords``: the function's own, such as ``progress`` or ``reference``)."""
+        """Run it: :func:`~arecibo_casadi.simulate.simulate` of ``config`` with this request's values, or with
+        events :func:`~arecibo_casadi.simulate.failure.simulate_failure` (``keywords``: the function's own, such as
+        ``progress`` or ``reference`` for a plain run)."""
+        self.check_events()
+        if self.is_failure:
+            from arecibo_casadi.simulate.failure import simulate_failure
+
+            return simulate_failure(config, self.failure_wind_field(), self.duration_s, **self.failure_keywords())
         from arecibo_casadi.simulate import simulate
 
         return simulate(config, self.wind_field(), self.duration_s, **self.simulate_keywords(config), **keywords)
+
+    def failure_wind_field(self):
+        """A failure run's wind: the mean wind (no ramp: the run starts in its steady-wind equilibrium) and gusts."""
+        from arecibo_casadi.model.wind import WindField
+
+        base = self.wind_field()
+        return WindField(mean=base.mean, ramp=None, turbulence=base.turbulence)
+
+    def failure_keywords(self) -> dict:
+        """The keywords of :func:`~arecibo_casadi.simulate.failure.simulate_failure` this request sets."""
+        from arecibo_casadi.simulate.failure import COLLAPSE_DROP_M, RUPTURE_S, CableBreak, SocketSlip, parse_threshold
+        from arecibo_casadi.simulate.integrators import FAILURE_INTEGRATOR
+
+        return {
+            "breaks": [CableBreak.parse(text) for text in self.breaks or ()],
+            "slips": [SocketSlip.parse(text) for text in self.slips or ()],
+            "cascade": self.cascade,
+            "threshold": parse_threshold(self.threshold) if self.threshold is not None else 1.0,
+            "rupture_s": RUPTURE_S if self.rupture_s is None else self.rupture_s,
+            "collapse_drop_m": COLLAPSE_DROP_M if self.collapse_drop_m is None else self.collapse_drop_m,
+            "integrator": self.integrator or FAILURE_INTEGRATOR,
+            "output_step_s": self.output_step_s,
+            "rtol": self.rtol,
+            "atol": self.atol,
+            "step_s": self.step_s,
+            "max_order": self.max_order,
+            "jit": self.jit,
+            "jacks": self.failure_jacks or "locked",
+            "extra_damping_per_s": 0.0 if self.extra_damping_per_s is None else self.extra_damping_per_s,
+        }
 
     def start_state(self, config):
         """The saved run's last state (``start_from``), refused unless that run is of ``config``; None without."""
@@ -285,6 +382,11 @@ class RunRequest:
 
             out["temperature_ramp"] = TemperatureRamp(self.temperature_ramp_k, 0.0, self.duration_s)
         return out
+
+
+def _dotted(attr: str) -> str:
+    """The dotted name of a request attribute."""
+    return next(k for k, (a, _, _) in RUN_FIELDS.items() if a == attr)
 
 
 def _flatten(mapping: dict, prefix: str = "") -> dict:
