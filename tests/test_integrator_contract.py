@@ -103,7 +103,10 @@ def test_a_runner_that_returns_the_wrong_shape_is_an_error(registered):
 def test_jit_from_the_shared_cache_gives_the_uncompiled_result(integrator, tmp_path, monkeypatch):
     """The compiled RK4 step and Radau stage function (jit.compiled_function, a fresh cache) agree with CasADi's
     virtual machine to round-off over 5 s of the base case; the run's outputs are compiled once beside them."""
+    from arecibo_casadi.simulate.metrics import mapped_outputs
+
     monkeypatch.setenv("ARECIBO_JIT_DIR", str(tmp_path / "jit"))
+    mapped_outputs.cache_clear()  # this process's compiled outputs may come from another test's cache folder
     cfg = original()
     eq = solve_equilibrium(cfg)
     runs = [simulate(cfg, WIND, 5.0, integrator=integrator, reference=eq, jit=jit) for jit in (False, True)]
