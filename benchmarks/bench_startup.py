@@ -17,7 +17,8 @@ Each round runs, interleaved (so the machine's load falls on all of them alike),
 
 It prints the median and the fastest wall time of each over the rounds, and each one's ratio to the warm run.
 The goals of issue 24, on the 2-core machine: the warm ``arecibo equilibrium`` under 0.35 s and the warm base case
-under 0.5 s as whole processes (issue 17's goal for the equilibrium was 0.4 s).
+under 0.5 s as whole processes (issue 17's goal for the equilibrium was 0.4 s); issue 34's: the equilibrium under
+0.3 s and the base case under 0.5 s where every process compiles its sources (the rows without bytecode).
 
     python benchmarks/bench_startup.py
     python benchmarks/bench_startup.py --rounds 5 --command "equilibrium --elements 40"
@@ -113,6 +114,7 @@ def _run(args) -> int:
     med = {name: statistics.median(t) for name, t in times.items()}
     goals = [
         (f"arecibo {args.command}", med["warm cache"], 0.35),
+        (f"arecibo {args.command} (issue 34)", med["warm cache"], 0.3),
         (f"arecibo {args.run}", med["warm run"], 0.5),
         (f"arecibo {args.command}, bytecode cached,", med["warm cache, bytecode"], 0.35),
         (f"arecibo {args.run}, bytecode cached,", med["warm run, bytecode"], 0.5),

@@ -12,11 +12,14 @@ Monte Carlo's throughput on the sweep engine, side by side in one run (issue 27'
   original and the as-built network, and first one seed per worker alone on a fresh store: 1000 seeds are projected
   as that sweep (what a sweep pays once: the pool, its imports, each worker's first builds) plus 1000 - workers
   further seeds at the difference of the two sweeps per seed (the goals: under 10 minutes on 2 workers at 5
-  elements, issue 27; under 8, and as built under 30, issue 37). Each seed's run carries its linear
-  twin (issue 37 item 3) and starts stationary; what every seed of a case shares (the gust spectrum's bins, the
-  linearisation's modes) is computed once per worker.
+  elements, issue 27; under 8, and as built under 30, issue 37); with ``--direct-seeds N`` the original's N-seed
+  sweep is also run as a whole on a fresh store and its wall measured, and the original's 1000-seed goals are judged
+  on that measurement scaled by 1000 / N (N = 1000: the goal's own run) in place of the projection. Each seed's run
+  carries its linear twin (issue 37 item 3) and starts stationary; what every seed of a case shares (the gust
+  spectrum's bins, the linearisation's modes) is computed once per worker.
 
-The goals: the spectral analysis under 50 ms and at least 10,000 times faster than the 600 s it describes.
+The goals: the spectral analysis under 50 ms (issue 27; under 25 ms, issue 37) and at least 10,000 times faster than
+the 600 s it describes.
 
     python benchmarks/bench_wind_statistics.py
     python benchmarks/bench_wind_statistics.py --rounds 5 --seeds 40 --out docs/results/benchmark_wind_statistics.md
@@ -41,11 +44,20 @@ def main(argv=None) -> int:
     ap.add_argument("--rounds", type=int, default=10, help="spectral calls and 600 s runs timed (default 10)")
     ap.add_argument("--seeds", type=int, default=20, help="Monte Carlo seeds timed (default 20)")
     ap.add_argument("--workers", type=int, default=2, help="sweep workers of the Monte Carlo (default 2)")
+    ap.add_argument(
+        "--direct-seeds",
+        type=int,
+        default=0,
+        help="also run this many seeds of the original as one sweep and judge the 1000-seed goals on its measured "
+        "wall scaled to 1000 (default 0: projected only; 1000 runs the goal itself, about 8-10 minutes)",
+    )
     ap.add_argument("--out", default=None, help="also write the table as markdown to this file")
     args = ap.parse_args(argv)
     for name in ("rounds", "seeds", "workers"):
         if getattr(args, name) < 1:
             ap.error(f"--{name} must be at least 1")
+    if args.direct_seeds < 0 or 0 < args.direct_seeds <= args.workers:
+        ap.error("--direct-seeds must be 0 (not run) or more than --workers")
     if args.seeds <= args.workers:
         ap.error("--seeds must be more than --workers (each further seed's cost is the difference of the sweeps)")
     if args.out is None:
@@ -111,6 +123,16 @@ def _run(args) -> int:
     marginal = {k: (mc_wall[k] - first_wall[k]) / (args.seeds - args.workers) for k in mc_wall}
     per_1000 = {k: first_wall[k] + (1000 - args.workers) * marginal[k] for k in mc_wall}
     scaled_1000 = {k: v * 1000.0 / args.seeds for k, v in mc_wall.items()}
+    direct_wall = direct_failed = None
+    if args.direct_seeds:
+        # the sweep itself, not a projection: the fixed part paid once, each seed's cost as the sweep meets it
+        direct = cases_monte_carlo(False, seeds=args.direct_seeds, spin_up_s=0.0)
+        direct = direct[
+            (direct.preset == "original") & (direct.wind_speed_m_s == 10.0) & (direct.turbulence_intensity == 0.1)
+        ]
+        direct_wall, direct_failed = sweep_wall(direct)
+    # the original's 1000-seed figure the goals judge: measured where the direct sweep ran, else projected
+    judged = per_1000["original"] if direct_wall is None else direct_wall * 1000.0 / args.direct_seeds
     rows = [
         ("spectral_response (one case, after the build)", spec, duration / spec),
         ("one 600 s turbulent run (radau5-adaptive, rtol 1e-6, atol 1e-8)", run, duration / run),
@@ -132,6 +154,17 @@ def _run(args) -> int:
                 ),
             )
         ],
+        *(
+            []
+            if direct_wall is None
+            else [
+                (
+                    f"Monte Carlo, {args.direct_seeds} seeds on {args.workers} workers (original; measured whole)",
+                    direct_wall,
+                    args.direct_seeds * duration / direct_wall,
+                )
+            ]
+        ),
     ]
     head = (
         f"original (the Monte Carlo also as built), 10 m/s, intensity 0.1, 5 elements; {args.rounds} rounds, "
@@ -141,21 +174,28 @@ def _run(args) -> int:
     print(f"{'what':<52}{'wall_s':>10}{'sim_s/wall_s':>14}")
     for name, wall, rate in rows:
         print(f"{name:<52}{wall:>10.4f}{rate:>14.1f}")
+    how = (
+        f"{per_1000['original'] / 60:.1f} min projected: the {args.workers}-seed sweep plus "
+        f"{1000 - args.workers} further seeds; {scaled_1000['original'] / 60:.1f} min by scaling the "
+        f"{args.seeds}-seed sweep; {failed['original']} failed"
+        if direct_wall is None
+        else f"{judged / 60:.1f} min, the {args.direct_seeds}-seed sweep measured whole"
+        + ("" if args.direct_seeds == 1000 else " and scaled to 1000")
+        + f" ({direct_failed} failed); {per_1000['original'] / 60:.1f} min projected from {args.seeds} seeds"
+    )
     goals = [
-        ("spectral analysis under 50 ms", spec < 0.05, f"{1e3 * spec:.1f} ms"),
+        ("spectral analysis under 50 ms (issue 27)", spec < 0.05, f"{1e3 * spec:.1f} ms"),
+        ("spectral analysis under 25 ms (issue 37)", spec < 0.025, f"{1e3 * spec:.1f} ms"),
         ("spectral analysis 10,000 times faster than its 600 s", duration / spec >= 1e4, f"{duration / spec:.0f}"),
         (
             f"1000 seeds x 600 s on {args.workers} workers under 10 minutes (issue 27)",
-            per_1000["original"] < 600.0,
-            f"{per_1000['original'] / 60:.1f} min projected: the {args.workers}-seed sweep plus "
-            f"{1000 - args.workers} further seeds; "
-            f"{scaled_1000['original'] / 60:.1f} min by scaling the {args.seeds}-seed sweep; {failed['original']} "
-            "failed",
+            judged < 600.0,
+            how,
         ),
         (
             "the same under 8 minutes (issue 37)",
-            per_1000["original"] < 480.0,
-            f"{per_1000['original'] / 60:.1f} min",
+            judged < 480.0,
+            f"{judged / 60:.1f} min",
         ),
         (
             "the same as built under 30 minutes (issue 37)",
@@ -175,7 +215,9 @@ def _run(args) -> int:
             "# Benchmark: wind statistics, frequency domain against time domain",
             "",
             f"Generated by `python benchmarks/bench_wind_statistics.py --rounds {args.rounds} --seeds {args.seeds} "
-            f"--workers {args.workers} --out {args.out}`. {head}. The spectral analysis includes its steady-wind "
+            f"--workers {args.workers}"
+            + (f" --direct-seeds {args.direct_seeds}" if args.direct_seeds else "")
+            + f" --out {args.out}`. {head}. The spectral analysis includes its steady-wind "
             "equilibrium; the runs start from it (no spin-up) with series gusts; the Monte Carlo runs on a fresh "
             "store.",
             "",

@@ -2,19 +2,21 @@
 
     python studies/metric_statistics.py [--out docs/results]     # about a minute; writes metric_statistics.md
 
-The committed Monte Carlo (`arecibo study monte_carlo --seeds 10 --workers 1 --out docs/results`: 12 wind cases x 10
+The committed Monte Carlo (`arecibo study monte_carlo --seeds 200 --workers 1 --out docs/results`: 12 wind cases x 200
 seeds of 600 s, each started stationary, every metric of the run reported, docs/results/monte_carlo_seeds.csv) set
 beside the frequency-domain response's metric table (:meth:`arecibo_casadi.spectral.SpectralResponse.metrics`,
 docs/model.md N48) of each case, metric by metric, under the run's names: the thesis's focal-plane errors, tilt and
 pointing accuracy, the feed's errors, the forces per chain, per real cable and their utilisations. The seeds' rms is
 the square root of the mean of their variances with its 95 % interval, their maxima's mean with its interval (the
-seeds' scatter; 10 seeds), and the verdicts by the Monte Carlo study's own rule
+seeds' scatter), and the verdicts by the Monte Carlo study's own rule
 (:func:`arecibo_casadi.studies.monte_carlo._verdict`: agrees within 5 % on the rms and 10 % on the maximum's
 excursion above the spectral mean where the interval is narrower than the tolerance, differs where the spectral
 value is outside the tolerance around the whole interval, else undecided), from the seeds alone and paired: each
 seed carries the linear twin of every metric (the same gusts through the linearised model), and the nonlinear
 statistic is estimated as the spectral value (windowed as a run reports it) plus the seeds' mean
-nonlinear-minus-twin difference (the Monte Carlo study's control variate, `monte_carlo._paired`).
+nonlinear-minus-twin difference (the Monte Carlo study's control variate, `monte_carlo._paired`). The extremes are
+also judged at issue 37's 5 %: the spectral maximum against the twins' (the method alone, by the method chosen) and
+the nonlinear effect paired over the twins (the model's own part, which no linear method removes).
 The file reads the committed seeds; the spectral side is computed by the committed code.
 """
 
@@ -64,6 +66,44 @@ def line_grid_rms(res, record_s: float, window_s: float, step_s: float) -> dict:
     return out
 
 
+def twin_maxima(grp: pd.DataFrame, metric: str, spec_mean: float, spec_exc_se: float) -> dict:
+    """The extreme-value method alone (issue 37 item 2): the linear twins' maxima of ``metric`` over the seeds (the
+    same gusts through the linearised model, sampled at the runs' output step as the synthesis is), as an excursion
+    above the spectral mean, with the 95 % interval of their mean (the seeds' scatter and the synthesis's own
+    standard error ``spec_exc_se`` in quadrature). The spectral synthesis against this has no nonlinear term in it:
+    what is left is the method's error and the sampling. NaN where the runs carry no twin."""
+    from arecibo_casadi.studies.monte_carlo import _mean_interval
+
+    column = f"twin_{metric}_max"
+    if column not in grp or grp[column].isna().any():
+        return {"twin_max_excursion": np.nan, "twin_max_lo": np.nan, "twin_max_hi": np.nan}
+    m_mean, m_half = _mean_interval(grp[column].to_numpy(float))
+    half = float(np.hypot(m_half, 1.96 * spec_exc_se))
+    exc = m_mean - spec_mean
+    return {"twin_max_excursion": exc, "twin_max_lo": exc - half, "twin_max_hi": exc + half}
+
+
+def nonlinear_max_effect(spec_exc: float, paired_exc: float, paired_lo: float, paired_hi: float) -> dict:
+    """The nonlinear model's expected maximum excursion over its linearisation's, paired seed by seed
+    (``paired / spectral - 1``, with the paired interval's ends), and whether it lies beyond ``EXTREME_GOAL`` over its
+    whole interval: where it does, no linear answer, however exact, is within the goal's tolerance of the nonlinear
+    model (the paired estimate is the spectral value plus the seeds' nonlinear-minus-twin difference)."""
+    if not (np.isfinite(paired_exc) and spec_exc > 0):
+        return {
+            "nonlinear_max_effect": np.nan,
+            "nonlinear_max_effect_lo": np.nan,
+            "nonlinear_max_effect_hi": np.nan,
+            "nonlinear_beyond_goal": False,
+        }
+    lo, hi = paired_lo / spec_exc - 1.0, paired_hi / spec_exc - 1.0
+    return {
+        "nonlinear_max_effect": paired_exc / spec_exc - 1.0,
+        "nonlinear_max_effect_lo": lo,
+        "nonlinear_max_effect_hi": hi,
+        "nonlinear_beyond_goal": bool(lo > EXTREME_GOAL or hi < -EXTREME_GOAL),
+    }
+
+
 def compute(seeds_csv: Path) -> dict:
     from arecibo_casadi.config.presets import get_preset
     from arecibo_casadi.model.wind import SteadyWind, Turbulence
@@ -100,6 +140,7 @@ def compute(seeds_csv: Path) -> dict:
             # the control variate (the Monte Carlo study's): the spectral value, as a run of this length reports it,
             # plus the seeds' mean nonlinear-minus-twin difference, its interval the difference's
             paired = _paired(grp, metric, var, maxima, windowed, spec_exc, se)
+            twin_max = twin_maxima(grp, metric, float(spec["mean"]), se)
             rows.append(
                 {
                     "preset": preset,
@@ -107,6 +148,7 @@ def compute(seeds_csv: Path) -> dict:
                     "turbulence_intensity": float(intensity),
                     "metric": metric,
                     "treatment": spec.treatment,
+                    "max_method": spec.max_method,
                     "seeds": len(grp),
                     "spectral_rms": float(spec.rms),
                     "spectral_rms_windowed": windowed,
@@ -148,6 +190,20 @@ def compute(seeds_csv: Path) -> dict:
                         paired["paired_max_hi"],
                         EXTREME_GOAL,
                     ),
+                    # the extreme-value method alone, at the goal's tolerance: the synthesis against the twins
+                    **twin_max,
+                    "twin_max_verdict_5": _verdict(
+                        spec_exc,
+                        twin_max["twin_max_excursion"],
+                        twin_max["twin_max_lo"],
+                        twin_max["twin_max_hi"],
+                        EXTREME_GOAL,
+                    )
+                    if np.isfinite(twin_max["twin_max_excursion"])
+                    else "",
+                    **nonlinear_max_effect(
+                        spec_exc, paired["paired_max_excursion"], paired["paired_max_lo"], paired["paired_max_hi"]
+                    ),
                 }
             )
     return {"table": pd.DataFrame(rows), "wall_s": time.perf_counter() - t0}
@@ -161,6 +217,81 @@ def _counts(t: pd.DataFrame, column: str) -> str:
 def _decided(t: pd.DataFrame, column: str) -> tuple[int, int]:
     """(pairs decided: agrees or differs, pairs)."""
     return int(t[column].isin(["agrees", "differs"]).sum()), len(t)
+
+
+def _extreme_method_lines(t: pd.DataFrame) -> list[str]:
+    """The extremes at the goal's tolerance split into the method and the model: the spectral maximum against the
+    twins' maxima (the method's error alone), by the method the spectral response chose (Davenport's peak factor or
+    the Gaussian synthesis), with the tested causes of the synthesis's differing pairs; and the paired nonlinear
+    effect, which no linear method can remove."""
+    tol = 100 * EXTREME_GOAL
+    twin = t[t.twin_max_verdict_5 != ""].copy()
+    twin["ratio"] = twin.spectral_max_excursion / twin.twin_max_excursion
+    lines = [
+        "**The extreme-value method alone**: the spectral expected maximum against the linear twins' maxima (the "
+        "same gusts through the linearisation, sampled as the runs are; the seeds' mean with its 95 % interval, the "
+        f"synthesis's standard error added), at {tol:g} %: {_counts(twin, 'twin_max_verdict_5')} of {len(twin)} "
+        "pairs. By the method the spectral response chose:"
+    ]
+    for method, grp in twin.groupby("max_method"):
+        lines[0] += (
+            f" {method} ({len(grp)} pairs) {_counts(grp, 'twin_max_verdict_5')}, spectral over twins "
+            f"{grp.ratio.min():.3f} to {grp.ratio.max():.3f};"
+        )
+    dav = twin[twin.max_method == "davenport"]
+    if len(dav) and dav.ratio.min() > 1.0 + EXTREME_GOAL:
+        lines[0] += (
+            f" every Davenport pair is above its twins by more than {tol:g} %: the clump-fraction rule "
+            "(docs/model.md N44) chose Davenport where its independent up-crossings do not hold."
+        )
+    syn_diff = twin[(twin.max_method == "synthesis") & (twin.twin_max_verdict_5 == "differs")]
+    if len(syn_diff):
+        # the cause tested: the runs' gusts are lines on the record's grid; where the twins' rms agrees with the rms
+        # of that grid and not with the continuous spectrum's, the maximum carries the same gap
+        grid = syn_diff[(syn_diff.twin_grid_verdict == "agrees") & (syn_diff.twin_rms_verdict != "agrees")]
+        rest = syn_diff.drop(grid.index)
+        gap = rest.spectral_rms_windowed / rest.twin_rms
+        lines[0] += (
+            f" Of the synthesis's {len(syn_diff)} differing pairs, {len(grid)} are outputs whose twins' rms agrees "
+            "with the rms of the runs' own gust lines and not with the continuous spectrum's (the runs' record "
+            "resolves a lightly damped peak coarsely; spectral over line-grid rms "
+            + (
+                f"{(grid.spectral_rms / grid.grid_rms).min():.3f} to {(grid.spectral_rms / grid.grid_rms).max():.3f}"
+                if len(grid)
+                else "none"
+            )
+            + "): the gusts' grid, not the extreme method"
+        )
+        if len(rest):
+            lines[0] += (
+                f"; the other {len(rest)} ({', '.join(sorted(set(rest.metric)))}) carry a windowed rms "
+                f"{100 * (gap.min() - 1):+.1f} to {100 * (gap.max() - 1):+.1f} % from the twins' into the maximum"
+            )
+        lines[0] += "."
+    effect = 100.0 * t.nonlinear_max_effect
+    by_intensity = ", ".join(
+        f"{k:g}: {100 * v.min():+.1f} to {100 * v.max():+.1f} %"
+        for k, v in t.groupby("turbulence_intensity").nonlinear_max_effect
+    )
+    beyond = t[t.nonlinear_beyond_goal.astype(bool)]
+    undecided = t[t.max_verdict_paired_5 == "undecided"]
+    method_agrees = undecided[undecided.twin_max_verdict_5 == "agrees"]
+    half = 50.0 * (method_agrees.nonlinear_max_effect_hi - method_agrees.nonlinear_max_effect_lo)
+    lines.append("")
+    lines.append(
+        "**The model's own part**: the nonlinear effect on the expected maximum (paired over its linear twin, seed "
+        f"by seed) spans {effect.min():+.1f} to {effect.max():+.1f} % (by turbulence intensity {by_intensity}); it "
+        f"lies beyond {tol:g} % over its whole interval for {len(beyond)} pairs, where no linear answer, however "
+        f"exact, is within the goal of the nonlinear model. Of the {len(undecided)} pairs undecided at {tol:g} % "
+        f"(spectral against the paired nonlinear estimate), the method alone agrees on {len(method_agrees)}"
+        + (
+            f": there the verdict waits on the nonlinear effect's interval (half-width {half.min():.1f} to "
+            f"{half.max():.1f} %), not on the extreme method."
+            if len(method_agrees)
+            else "."
+        )
+    )
+    return lines
 
 
 def present(res: dict, out: Path) -> Path:
@@ -228,6 +359,8 @@ def present(res: dict, out: Path) -> Path:
         f"{_counts(head, 'max_verdict_paired_5')}. The spectral excursion over the paired estimate spans "
         f"{(t.spectral_max_excursion / t.paired_max_excursion).min():.3f} to "
         f"{(t.spectral_max_excursion / t.paired_max_excursion).max():.3f}.",
+        "",
+        *_extreme_method_lines(t),
         "",
         f"**The seeds alone** (no pairing): rms against the stationary spectral rms {_counts(t, 'rms_verdict')}, "
         f"against the windowed {_counts(t, 'rms_verdict_windowed')}; maxima {_counts(t, 'max_verdict')}.",
