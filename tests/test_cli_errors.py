@@ -268,8 +268,8 @@ def test_exit_130_interrupt_mapping(monkeypatch, capsys):
 @pytest.mark.parametrize(
     "argv",
     [
-        # CVODES (C++ inside)
-        ["simulate", "--elements", "20", "--wind-speed", "10", "--integrator", "cvodes-bdf", "--duration", "70"],
+        # CVODES (C++ inside); 1000 s (about 40 s here) so that the Ctrl-C at 5 s comes during the run
+        ["simulate", "--elements", "20", "--wind-speed", "10", "--integrator", "cvodes-bdf", "--duration", "1000"],
         # the compiled adaptive Radau, the default (C inside, called through ctypes); 3000 s (about 20 s of integration
         # here) so that the Ctrl-C at 5 s comes during the run, not after it, on a machine whose loop is compiled
         ["simulate", "--elements", "40", "--wind-speed", "10", "--duration", "3000", "--output-step", "0.5", "--force"],
