@@ -934,8 +934,9 @@ def cmd_spectral(args) -> int:
         print(
             f"expected maxima over {args.duration:g} s of a linear, Gaussian response: Davenport's mean + g rms (g "
             "from the spectral moments, independent up-crossings) and a Gaussian synthesis of each output's own "
-            f"spectrum sampled every {step:g} s (keeps a narrow band's clumped peaks); 'use' names Davenport's where "
-            "its assumption holds (clump fraction, docs/model.md N44), else the synthesis's",
+            f"spectrum sampled every {step:g} s (keeps a narrow band's clumped peaks); 'use' names the one used: the "
+            "synthesis's, Davenport's being 16-24 % high even where Vanmarcke's clump fraction calls its up-crossings "
+            "independent (docs/model.md N44)",
             file=_out(),
         )
         width = max(len(n) for n in metrics.index)

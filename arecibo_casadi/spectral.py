@@ -198,8 +198,11 @@ def peak_factor(nu_hz: float, duration_s: float) -> float:
     return a + EULER_GAMMA / a
 
 
-#: Davenport's peak factor assumes independent up-crossings; it is kept where at least this fraction of the
-#: up-crossings of its level are independent (:func:`clump_fraction`)
+#: Davenport's peak factor assumes independent up-crossings; Vanmarcke's criterion calls them independent where at
+#: least this fraction of the up-crossings of its level are (:func:`clump_fraction`). On this structure the criterion
+#: is met only by the upwind tower's force (0.900-0.904 at 5-20 m/s), where Davenport is still 16-24 % above the
+#: Gaussian synthesis and 18-26 % above 200 linear twins' maxima, so the extremes use the synthesis throughout and
+#: report this flag beside Davenport's value (docs/model.md N44)
 DAVENPORT_CLUMP_FRACTION = 0.9
 
 
@@ -314,7 +317,8 @@ class SpectralResponse:
     @property
     def statistics(self):
         """DataFrame, one row per output: mean, rms, moments, up-crossing rate, Davenport's peak factor and expected
-        extremes, and whether Davenport's assumption holds (``davenport_holds``, :func:`clump_fraction`)."""
+        extremes, and whether Vanmarcke's criterion calls its up-crossings independent (``davenport_holds``,
+        :func:`clump_fraction`; met, it still leaves Davenport high here: :data:`DAVENPORT_CLUMP_FRACTION`)."""
         import pandas as pd
 
         m0, m1, m2 = self.moment(0), self.moment(1), self.moment(2)
@@ -388,17 +392,18 @@ class SpectralResponse:
         """:attr:`statistics` with both expected maxima side by side (issue 37 item 2, in every face): Davenport's
         (``expected_max``) and the Gaussian synthesis's (``synthesised_max``, the mean plus
         :meth:`synthesised_maxima`'s excursion sampled every ``output_step_s``, with its ``synthesis_standard_error``),
-        and the one to use (``extreme_max``, ``extreme_method``): Davenport's where its assumption of independent
-        up-crossings holds (``davenport_holds``), else the synthesis's."""
+        and the one to use (``extreme_max``, ``extreme_method``): the synthesis's for every output. The synthesis is
+        exact for a stationary Gaussian response of any bandwidth, up to its standard error; Davenport's value and
+        Vanmarcke's criterion for it (``davenport_holds``) stay beside it, because the criterion, where it is met on
+        this structure, still leaves Davenport 16-24 % high (:data:`DAVENPORT_CLUMP_FRACTION`)."""
         if not (math.isfinite(output_step_s) and 0 < output_step_s <= self.duration_s):
             raise ConfigError("output_step_s", output_step_s, f"a sampling step in (0, {self.duration_s:g}] s")
         stats = self.statistics
         synth = self.synthesised_maxima(output_step_s, records=records)
         stats["synthesised_max"] = stats["mean"] + synth["expected_max_excursion"]
         stats["synthesis_standard_error"] = synth["standard_error"]
-        holds = stats["davenport_holds"].astype(bool)
-        stats["extreme_max"] = np.where(holds, stats["expected_max"], stats["synthesised_max"])
-        stats["extreme_method"] = np.where(holds, "davenport", "synthesis")
+        stats["extreme_max"] = stats["synthesised_max"]
+        stats["extreme_method"] = "synthesis"
         return stats
 
     def metrics(self, output_step_s: float = 0.1, *, records: int = 16, windows: int = 4, seed: int = 0):
@@ -407,13 +412,13 @@ class SpectralResponse:
         their utilisation), about the steady-wind equilibrium, as a DataFrame indexed by metric: ``mean``, ``rms``
         (about the stationary mean), ``rms_windowed`` (the expectation of the rms a run of :attr:`duration_s`
         sampled every ``output_step_s`` reports, about its own mean: eq. 6.9), ``expected_max`` over
-        :attr:`duration_s`, its ``max_standard_error`` (sampling; NaN for Davenport's), ``max_method`` and
+        :attr:`duration_s`, its ``max_standard_error`` (the synthesis's sampling), ``max_method`` and
         ``treatment``.
 
         A metric linear in the state (a position, an angle, a force, a utilisation) is treated exactly to first
         order: its transfer function is the linear map of its raw rows' (:func:`metric_linearisation`), its rms
         the spectral integral (windowed: less the window mean's variance, the spectrum through the Fejer kernel of
-        the run's samples), its maximum by :meth:`extremes`' rule. A magnitude or a maximum
+        the run's samples), its maximum the Gaussian synthesis's (:meth:`extremes`). A magnitude or a maximum
         (:data:`MAGNITUDE_METRICS`: the in-plane error, the tilt, the pointing errors, the feed's offset, the
         largest utilisation) has no first-order response where its mean is near zero: its raw rows are synthesised
         jointly (``records`` Gaussian records of ``windows`` durations, each gust component's phases random and
@@ -449,7 +454,6 @@ class SpectralResponse:
             warnings=[],
         )
         st = linear.extremes(output_step_s)
-        davenport = st["extreme_method"] == "davenport"
         # the rms a run reports (eq. 6.9: about its own mean over its N samples): the variance less the variance of
         # the window's sample mean, the spectrum through the Fejer kernel (sin(pi f N dt) / (N sin(pi f dt)))^2
         T, dt = self.duration_s, float(output_step_s)
@@ -462,7 +466,7 @@ class SpectralResponse:
                 "rms": st["rms"],
                 "rms_windowed": np.sqrt(np.maximum(np.asarray(st["rms"]) ** 2 - mean_var, 0.0)),
                 "expected_max": st["extreme_max"],
-                "max_standard_error": np.where(davenport, np.nan, st["synthesis_standard_error"]),
+                "max_standard_error": st["synthesis_standard_error"],
                 "max_method": st["extreme_method"],
                 "treatment": "linear",
             }

@@ -219,6 +219,35 @@ def _decided(t: pd.DataFrame, column: str) -> tuple[int, int]:
     return int(t[column].isin(["agrees", "differs"]).sum()), len(t)
 
 
+def _intensity_scaling(t: pd.DataFrame, differs: pd.DataFrame) -> str:
+    """The differing rms pairs' nonlinear effect at every turbulence intensity of their case (the seeds' rms over
+    their linear twins'): a departure from the linearisation that grows with the gusts is the model's nonlinearity,
+    which the twin (linear by construction) cannot have."""
+    if not len(differs):
+        return ""
+    parts, grows = [], 0
+    for (preset, speed, metric), _ in differs.groupby(["preset", "wind_speed_m_s", "metric"]):
+        same = t[(t.preset == preset) & (t.wind_speed_m_s == speed) & (t.metric == metric)]
+        same = same.sort_values("turbulence_intensity")
+        ratio = same.mc_rms / same.twin_rms
+        departure = (ratio - 1.0).abs().to_numpy()
+        grows += int(len(departure) > 1 and bool(np.all(np.diff(departure) > 0)))
+        parts.append(
+            f"{metric}, {preset} at {speed:g} m/s: "
+            + ", ".join(f"{r:.3f} at {i:g}" for i, r in zip(same.turbulence_intensity, ratio, strict=True))
+        )
+    verdict = (
+        "the model's amplitude-dependent terms, which the linear twin lacks by construction"
+        if grows == len(parts)
+        else "not all of them, so intensity alone does not explain the rest"
+    )
+    return (
+        " The seeds' rms over their twins' at each intensity of the differing pairs' cases: "
+        + "; ".join(parts)
+        + f". The departure grows with the intensity in {grows} of {len(parts)}: {verdict}."
+    )
+
+
 def _extreme_method_lines(t: pd.DataFrame) -> list[str]:
     """The extremes at the goal's tolerance split into the method and the model: the spectral maximum against the
     twins' maxima (the method's error alone), by the method the spectral response chose (Davenport's peak factor or
@@ -334,7 +363,9 @@ def present(res: dict, out: Path) -> Path:
         "seeds' scatter, so the interval is the nonlinear terms' alone: a verdict here is whether the nonlinear model "
         f"departs from its linearisation by more than the tolerance. Where it does ({len(differs)} rms pairs), that "
         "is the cause, measured seed by seed, not inferred: the nonlinear effect on the rms, paired over the "
-        f"seeds, spans {effect.min():+.1f} to {effect.max():+.1f} % over every pair. The undecided rms pairs by "
+        f"seeds, spans {effect.min():+.1f} to {effect.max():+.1f} % over every pair."
+        + _intensity_scaling(t, differs)
+        + " The undecided rms pairs by "
         f"turbulence intensity: {by_intensity or 'none'}; their paired intervals' half-widths "
         + (
             f"{half.min():.1f} to {half.max():.1f} % (median {half.median():.1f} %) of the estimate, against the "

@@ -48,3 +48,27 @@ def test_the_nonlinear_effect_is_beyond_the_goal_only_over_its_whole_interval():
     # no estimate: no verdict, never a silent one
     missing = metric_statistics.nonlinear_max_effect(1.0, float("nan"), 0.9, 1.1)
     assert math.isnan(missing["nonlinear_max_effect"]) and not missing["nonlinear_beyond_goal"]
+
+
+def test_a_departure_from_the_twin_that_grows_with_the_gusts_is_called_the_models_nonlinearity():
+    def rows(ratios):
+        return pd.DataFrame(
+            {
+                "preset": "p",
+                "wind_speed_m_s": 10.0,
+                "metric": "psi_rad",
+                "turbulence_intensity": [0.1, 0.2],
+                "mc_rms": ratios,
+                "twin_rms": [1.0, 1.0],
+                "rms_verdict_paired": ["agrees", "differs"],
+            }
+        )
+
+    grows = rows([0.97, 0.92])
+    text = metric_statistics._intensity_scaling(grows, grows[grows.rms_verdict_paired == "differs"])
+    assert "0.970 at 0.1, 0.920 at 0.2" in text and "in 1 of 1: the model's amplitude-dependent terms" in text
+    # a departure the same at both intensities is linear in the gusts: not the nonlinearity
+    flat = rows([0.95, 0.95])
+    text = metric_statistics._intensity_scaling(flat, flat[flat.rms_verdict_paired == "differs"])
+    assert "in 0 of 1: not all of them" in text
+    assert metric_statistics._intensity_scaling(flat, flat.iloc[:0]) == ""

@@ -210,17 +210,19 @@ def test_a_stationary_start_has_no_spin_up():
     assert min(gaps["mean_wind"]) > 0.5, gaps
 
 
-def test_the_extremes_set_both_maxima_side_by_side_and_pick_by_the_clump_fraction():
-    """Issue 37 item 2 in every face: `arecibo spectral` and the API give Davenport's and the synthesis's maxima,
-    and use Davenport's only where its independent up-crossings hold."""
+def test_the_extremes_set_both_maxima_side_by_side_and_use_the_synthesis():
+    """Issue 37 item 2 in every face: `arecibo spectral` and the API give Davenport's and the synthesis's maxima and
+    use the synthesis's: where Vanmarcke's clump fraction calls the up-crossings independent (the upwind tower's
+    force at 10 m/s), Davenport's maximum still stands more than 10 % above the synthesis's (docs/model.md N44)."""
     res = spectral_response(ac.original(), WIND, Turbulence(intensity=0.1))
     st = res.extremes(0.1)
     for col in ("expected_max", "synthesised_max", "synthesis_standard_error", "extreme_max", "extreme_method"):
         assert col in st
+    assert (st.extreme_max == st.synthesised_max).all() and set(st.extreme_method) == {"synthesis"}
     holds = st.davenport_holds.astype(bool)
-    assert (st.extreme_max[holds] == st.expected_max[holds]).all()
-    assert (st.extreme_max[~holds] == st.synthesised_max[~holds]).all()
-    assert set(st.extreme_method) <= {"davenport", "synthesis"}
+    assert holds.any()
+    excess = (st.expected_max - st["mean"]) / (st.synthesised_max - st["mean"])
+    assert (excess[holds] > 1.1).all(), excess[holds]
     # the synthesis's maximum lies above the mean and, for a narrow band, below Davenport's
     moving = st.rms > 0
     assert (st.synthesised_max[moving] > st["mean"][moving]).all()

@@ -322,14 +322,21 @@ class RunRequest:
             "threshold": parse_threshold(self.threshold) if self.threshold is not None else 1.0,
             "rupture_s": RUPTURE_S if self.rupture_s is None else self.rupture_s,
             "collapse_drop_m": COLLAPSE_DROP_M if self.collapse_drop_m is None else self.collapse_drop_m,
-            "integrator": self.integrator or FAILURE_INTEGRATOR,
+            "jacks": self.failure_jacks or "locked",
+            **self.solver_keywords(FAILURE_INTEGRATOR),
+        }
+
+    def solver_keywords(self, default_integrator: str) -> dict:
+        """The solver's keywords, shared by a plain run and a failure run (each policy's own default integrator):
+        the integrator and its options, the output step and the added damping (per s)."""
+        return {
+            "integrator": self.integrator or default_integrator,
             "output_step_s": self.output_step_s,
             "rtol": self.rtol,
             "atol": self.atol,
             "step_s": self.step_s,
             "max_order": self.max_order,
             "jit": self.jit,
-            "jacks": self.failure_jacks or "locked",
             "extra_damping_per_s": 0.0 if self.extra_damping_per_s is None else self.extra_damping_per_s,
         }
 
@@ -356,18 +363,11 @@ class RunRequest:
         from arecibo_casadi.simulate.integrators import DEFAULT_INTEGRATOR
 
         out = {
-            "integrator": self.integrator or DEFAULT_INTEGRATOR,
-            "output_step_s": self.output_step_s,
-            "rtol": self.rtol,
-            "atol": self.atol,
-            "step_s": self.step_s,
-            "max_order": self.max_order,
-            "jit": self.jit,
+            **self.solver_keywords(DEFAULT_INTEGRATOR),
             "controller": self.controller,
             "sensors": self.sensors,
             "start": self.start or "rest",
             "statistics_from_s": 0.0 if self.statistics_from_s is None else self.statistics_from_s,
-            "extra_damping_per_s": 0.0 if self.extra_damping_per_s is None else self.extra_damping_per_s,
         }
         if self.start_from is not None:
             if config is None:
