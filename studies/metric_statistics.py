@@ -250,9 +250,9 @@ def _intensity_scaling(t: pd.DataFrame, differs: pd.DataFrame) -> str:
 
 def _extreme_method_lines(t: pd.DataFrame) -> list[str]:
     """The extremes at the goal's tolerance split into the method and the model: the spectral maximum against the
-    twins' maxima (the method's error alone), by the method the spectral response chose (Davenport's peak factor or
-    the Gaussian synthesis), with the tested causes of the synthesis's differing pairs; and the paired nonlinear
-    effect, which no linear method can remove."""
+    twins' maxima (the method's error alone), by the method the spectral response chose (the Gaussian synthesis
+    since Davenport's rule was dropped, docs/model.md N44), with the tested causes of the synthesis's differing
+    pairs; and the paired nonlinear effect, which no linear method can remove."""
     tol = 100 * EXTREME_GOAL
     twin = t[t.twin_max_verdict_5 != ""].copy()
     twin["ratio"] = twin.spectral_max_excursion / twin.twin_max_excursion
@@ -267,19 +267,12 @@ def _extreme_method_lines(t: pd.DataFrame) -> list[str]:
             f" {method} ({len(grp)} pairs) {_counts(grp, 'twin_max_verdict_5')}, spectral over twins "
             f"{grp.ratio.min():.3f} to {grp.ratio.max():.3f};"
         )
-    dav = twin[twin.max_method == "davenport"]
-    if len(dav) and dav.ratio.min() > 1.0 + EXTREME_GOAL:
-        lines[0] += (
-            f" every Davenport pair is above its twins by more than {tol:g} %: the clump-fraction rule "
-            "(docs/model.md N44) chose Davenport where its independent up-crossings do not hold."
-        )
     syn_diff = twin[(twin.max_method == "synthesis") & (twin.twin_max_verdict_5 == "differs")]
     if len(syn_diff):
         # the cause tested: the runs' gusts are lines on the record's grid; where the twins' rms agrees with the rms
         # of that grid and not with the continuous spectrum's, the maximum carries the same gap
         grid = syn_diff[(syn_diff.twin_grid_verdict == "agrees") & (syn_diff.twin_rms_verdict != "agrees")]
         rest = syn_diff.drop(grid.index)
-        gap = rest.spectral_rms_windowed / rest.twin_rms
         lines[0] += (
             f" Of the synthesis's {len(syn_diff)} differing pairs, {len(grid)} are outputs whose twins' rms agrees "
             "with the rms of the runs' own gust lines and not with the continuous spectrum's (the runs' record "
@@ -292,6 +285,7 @@ def _extreme_method_lines(t: pd.DataFrame) -> list[str]:
             + "): the gusts' grid, not the extreme method"
         )
         if len(rest):
+            gap = rest.spectral_rms_windowed / rest.twin_rms
             lines[0] += (
                 f"; the other {len(rest)} ({', '.join(sorted(set(rest.metric)))}) carry a windowed rms "
                 f"{100 * (gap.min() - 1):+.1f} to {100 * (gap.max() - 1):+.1f} % from the twins' into the maximum"
